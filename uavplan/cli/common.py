@@ -1,0 +1,46 @@
+"""Shared CLI plumbing: one-line errors with stable exit codes, progress on stderr."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import click
+
+from ..errors import UavplanError
+
+
+def report_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn :class:`UavplanError` into ``uavplan: error: ...`` on stderr and its exit code."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except UavplanError as err:
+            click.echo(f"uavplan: error: {err}", err=True)
+            sys.exit(err.exit_code)
+        except KeyboardInterrupt:
+            click.echo("uavplan: interrupted", err=True)
+            sys.exit(130)
+
+    return wrapper
+
+
+@contextmanager
+def progress_bar(label: str, total: int, quiet: bool) -> Iterator[Callable[[int, int], None]]:
+    """A ``progress(done, total)`` callback drawing a bar on stderr when it is a TTY."""
+    if quiet or not sys.stderr.isatty():
+        yield lambda done, total: None
+        return
+    with click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True) as bar:
+        shown = [0]
+
+        def update(done: int, _total: int) -> None:
+            bar.update(done - shown[0])
+            shown[0] = done
+
+        yield update

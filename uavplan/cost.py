@@ -1,0 +1,101 @@
+"""The path cost of the paper (eqs. 3-6), evaluated for a whole swarm at once.
+
+    F = C_path + C_NFZ
+
+``C_path`` (eq. 4) is the polyline length of the M path samples, metres.
+
+Eq. (5) is garbled as printed (it subtracts a *sum of distances* from 1, which
+rewards flying far from every zone and is negative almost everywhere). Its
+evident intent, and the form of the code it descends from, is a penalty that is
+zero outside every zone and grows with depth inside. We implement
+
+    C_NFZ = beta * L0 / M * ( sum_i sum_j max(0, 1 - d_ij / R_i)
+                              + sum_j sum_axis out_of_bounds_j,axis / extent_axis )
+
+where d_ij is the exact distance (m) from the centre of zone i to the straight
+segment between samples j and j+1 (so nothing hides between samples), R_i =
+radius_i + clearance is the inflated radius, L0 is the straight start-goal
+distance, M the number of samples and beta = 100. A segment through a zone's
+centre costs beta * L0 / M, so a path that dives through a zone costs many times
+its own length: a violating path never beats a clear one. Scaling by L0 / M keeps
+the penalty in metres and independent of M. The bounds term counts samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PENALTY_WEIGHT = 100.0  # beta
+
+
+@dataclass(frozen=True, eq=False)
+class SwarmCost:
+    """Cost of many sampled paths against one scenario's zones and bounds."""
+
+    centers: np.ndarray  # (n, 3) m
+    radii: np.ndarray  # (n,) inflated radii R_i = radius + clearance, m
+    bounds_min: np.ndarray  # (3,) m
+    bounds_max: np.ndarray  # (3,) m
+    scale: float  # beta * L0 / M, m per unit of violation
+
+    def __call__(self, paths: np.ndarray) -> np.ndarray:
+        """Cost (P,), metres, of ``paths`` (P, M, 3) of local ENU samples."""
+        length = path_lengths(paths)
+        return length + self.scale * self.violation(paths)
+
+    def violation(self, paths: np.ndarray) -> np.ndarray:
+        """Unitless violation (P,): summed NFZ depth ratios plus out-of-bounds ratios."""
+        n_paths, n_samples, _ = paths.shape
+        flat = paths.reshape(-1, 3)
+        total = np.zeros(n_paths)
+        if len(self.radii):
+            a = paths[:, :-1].reshape(-1, 3)
+            b = paths[:, 1:].reshape(-1, 3)
+            dist = np.sqrt(segment_squared_distances(a, b, self.centers))
+            depth = np.maximum(0.0, 1.0 - dist / self.radii)
+            total += depth.reshape(n_paths, -1).sum(axis=1)
+        extent = np.maximum(self.bounds_max - self.bounds_min, 1.0)
+        outside = np.maximum(self.bounds_min - flat, 0.0) + np.maximum(flat - self.bounds_max, 0.0)
+        total += (outside / extent).reshape(n_paths, -1).sum(axis=1)
+        return total
+
+
+def path_lengths(paths: np.ndarray) -> np.ndarray:
+    """Polyline length (P,) in metres of ``paths`` (P, M, 3) (eq. 4)."""
+    return np.sqrt((np.diff(paths, axis=1) ** 2).sum(axis=2)).sum(axis=1)
+
+
+def squared_distances(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """Squared distances (N, n), m^2, between points (N, 3) and centres (n, 3)."""
+    d2 = (
+        (points**2).sum(axis=1)[:, None]
+        - 2.0 * points @ centers.T
+        + (centers**2).sum(axis=1)[None, :]
+    )
+    return np.maximum(d2, 0.0, out=d2)
+
+
+def segment_squared_distances(a: np.ndarray, b: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """Squared distances (N, n), m^2, from centres (n, 3) to segments a->b (N, 3 each)."""
+    d = b - a
+    dd = np.maximum((d**2).sum(axis=1), 1e-300)[:, None]
+    ca_d = centers @ d.T - (a * d).sum(axis=1)  # (n, N): (c - a) . d
+    t = np.clip(ca_d.T / dd, 0.0, 1.0)  # (N, n)
+    d2 = squared_distances(a, centers) - 2.0 * t * ca_d.T + t * t * dd
+    return np.maximum(d2, 0.0, out=d2)
+
+
+def surface_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:
+    """Smallest distance (m) from ``points`` (N, 3) to any sphere surface; inf if none.
+
+    Negative when a point is inside a sphere.
+    """
+    if len(radii) == 0:
+        return float("inf")
+    best = np.inf
+    for chunk in np.array_split(points, max(1, len(points) * len(radii) // 500_000)):
+        diff = chunk[:, None, :] - centers[None, :, :]
+        best = min(best, float((np.sqrt((diff**2).sum(axis=2)) - radii).min()))
+    return best

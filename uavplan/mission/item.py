@@ -1,0 +1,83 @@
+"""The mission model: one typed item mirroring MAVLink ``MISSION_ITEM_INT``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+# Enum values used across the package, named as in the MAVLink common dialect.
+MAV_FRAME_GLOBAL = mavlink.MAV_FRAME_GLOBAL
+MAV_FRAME_MISSION = mavlink.MAV_FRAME_MISSION
+MAV_FRAME_GLOBAL_RELATIVE_ALT = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
+MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+MAV_CMD_NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
+MAV_CMD_NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
+MAV_CMD_NAV_LAND = mavlink.MAV_CMD_NAV_LAND
+MAV_CMD_NAV_RETURN_TO_LAUNCH = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+MAV_CMD_NAV_LOITER_UNLIM = mavlink.MAV_CMD_NAV_LOITER_UNLIM
+MAV_CMD_DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED
+MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION = mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
+MAV_MISSION_TYPE_MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+MAV_MISSION_TYPE_FENCE = mavlink.MAV_MISSION_TYPE_FENCE
+MAV_MISSION_TYPE_RALLY = mavlink.MAV_MISSION_TYPE_RALLY
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One ``MISSION_ITEM_INT``.
+
+    ``x``/``y`` are latitude/longitude in degrees × 1e7 (int32); ``z`` is altitude
+    in metres in ``frame`` (relative to home for ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``).
+    ``param1``–``param4`` are command-specific (NaN means "unchanged/default").
+    """
+
+    seq: int
+    frame: int
+    command: int
+    current: int = 0
+    autocontinue: int = 1
+    param1: float = 0.0
+    param2: float = 0.0
+    param3: float = 0.0
+    param4: float = 0.0
+    x: int = 0
+    y: int = 0
+    z: float = 0.0
+    mission_type: int = field(default=MAV_MISSION_TYPE_MISSION)
+
+    @property
+    def lat(self) -> float:
+        """Latitude, degrees."""
+        return self.x / 1e7
+
+    @property
+    def lon(self) -> float:
+        """Longitude, degrees."""
+        return self.y / 1e7
+
+    @property
+    def params(self) -> tuple[float, float, float, float]:
+        return (self.param1, self.param2, self.param3, self.param4)
+
+    def same_as(self, other: MissionItem, alt_tol: float = 1e-3, param_tol: float = 1e-4) -> bool:
+        """Equal for upload verification: ints exact, floats within tolerance, NaN == NaN."""
+        ints = ("seq", "frame", "command", "autocontinue", "x", "y", "mission_type")
+        if any(getattr(self, k) != getattr(other, k) for k in ints):
+            return False
+        pairs = [(self.z, other.z, alt_tol)] + [
+            (a, b, param_tol) for a, b in zip(self.params, other.params, strict=True)
+        ]
+        return all(_close(a, b, tol) for a, b, tol in pairs)
+
+
+def deg_to_e7(degrees: float) -> int:
+    """Degrees → int32 degrees × 1e7, rounded to nearest."""
+    return int(round(degrees * 1e7))
+
+
+def _close(a: float, b: float, tol: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs(a - b) <= tol * max(1.0, abs(a))

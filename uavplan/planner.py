@@ -1,0 +1,252 @@
+"""Plan a path through a scenario: handles chosen by PSO, a cubic B-spline through them.
+
+Decision variables are K handle points (x, y, z; x, y when planar) inside the
+bounds. The swarm evaluates every particle's interpolating spline through
+start, handles and goal on M samples with one matrix product
+(:func:`uavplan.spline.interpolation_basis`). The winner is smoothed with
+``splprep(s=0.2)`` (the paper's smoothing) and sampled densely; if smoothing
+would cost clearance, the interpolating spline the swarm optimised is kept.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths, surface_clearance
+from .pso import VARIANTS, Progress, optimise
+from .scenario import Scenario
+from .spline import interpolation_basis, smooth_path
+
+DEFAULT_HANDLES = 5
+OUTPUT_SPACING = 0.5  # m between output samples (at most MAX_OUTPUT_SAMPLES)
+MAX_OUTPUT_SAMPLES = 5000
+PLANNING_MARGIN = 0.1  # m added to every zone in the swarm's cost: slack for straight legs
+_TOL = 1e-6  # m, numerical slack when judging feasibility
+
+
+@dataclass
+class PlanResult:
+    """A planned path and how it was found. Lengths and clearances in metres, local ENU."""
+
+    scenario: Scenario = field(repr=False)
+    algorithm: str
+    seed: int
+    particles: int
+    iterations: int
+    handle_count: int
+    sample_count: int
+    path: np.ndarray = field(repr=False)  # (n, 3) smoothed samples, start first, goal last
+    handles: np.ndarray = field(repr=False)  # (K, 3)
+    cost: float  # best swarm cost F (eq. 3) on the M hot-loop samples
+    length: float  # length of ``path``
+    min_clearance: float  # smallest distance of ``path`` to an NFZ surface
+    feasible: bool  # clears every NFZ by the scenario's clearance, inside the bounds
+    smoothing: float  # splprep s used for ``path`` (0.2, or 0 when smoothing cost clearance)
+    best_cost_history: np.ndarray = field(repr=False)
+    diversity_history: np.ndarray = field(repr=False)
+    neighbourhood_history: np.ndarray = field(repr=False)
+    wall_time: float = 0.0  # s
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary with the path, handles and per-iteration histories."""
+        return {
+            "frame": "local-enu",
+            "scenario": self.scenario.name,
+            "origin": vars(self.scenario.origin),
+            "algorithm": self.algorithm,
+            "seed": self.seed,
+            "particles": self.particles,
+            "iterations": self.iterations,
+            "handle_count": self.handle_count,
+            "sample_count": self.sample_count,
+            "cost": self.cost,
+            "length": self.length,
+            "min_clearance": self.min_clearance,
+            "clearance_required": self.scenario.clearance,
+            "feasible": self.feasible,
+            "smoothing": self.smoothing,
+            "wall_time": self.wall_time,
+            "points": np.round(self.path, 4).tolist(),
+            "handles": np.round(self.handles, 4).tolist(),
+            "history": {
+                "best_cost": self.best_cost_history.tolist(),
+                "diversity": self.diversity_history.tolist(),
+                "neighbourhood": self.neighbourhood_history.tolist(),
+            },
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class PathProblem:
+    """A scenario turned into a box-bounded function of flat handle vectors."""
+
+    scenario: Scenario
+    handle_count: int
+    sample_count: int
+    free_axes: np.ndarray  # axes the handles move in: [0, 1, 2], or [0, 1] when planar
+    basis: np.ndarray  # (M, K + 2)
+    cost: SwarmCost
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.tile(self.scenario.bounds_min[self.free_axes], self.handle_count)
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.tile(self.scenario.bounds_max[self.free_axes], self.handle_count)
+
+    def handles(self, x: np.ndarray) -> np.ndarray:
+        """Handle points (P, K, 3) from flat decision vectors (P, K * len(free_axes))."""
+        n = x.shape[0]
+        full = np.broadcast_to(self.scenario.start, (n, self.handle_count, 3)).copy()
+        full[:, :, self.free_axes] = x.reshape(n, self.handle_count, len(self.free_axes))
+        return full
+
+    def nodes(self, x: np.ndarray) -> np.ndarray:
+        """Spline nodes (P, K + 2, 3): start, handles, goal."""
+        h = self.handles(x)
+        n = h.shape[0]
+        start = np.broadcast_to(self.scenario.start, (n, 1, 3))
+        goal = np.broadcast_to(self.scenario.goal, (n, 1, 3))
+        return np.concatenate([start, h, goal], axis=1)
+
+    def paths(self, x: np.ndarray) -> np.ndarray:
+        """Sampled interpolating splines (P, M, 3) for decision vectors (P, D)."""
+        return self.basis @ self.nodes(x)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.cost(self.paths(x))
+
+
+def build_problem(scenario: Scenario, handles: int, samples: int) -> PathProblem:
+    """Set up the swarm's cost for ``scenario`` with K ``handles`` and M ``samples``."""
+    free_axes = np.array([0, 1] if scenario.planar else [0, 1, 2])
+    straight = float(np.linalg.norm(scenario.goal - scenario.start))
+    centers, radii = _relevant_zones(scenario)
+    cost = SwarmCost(
+        centers=centers,
+        radii=radii + PLANNING_MARGIN,
+        bounds_min=scenario.bounds_min,
+        bounds_max=scenario.bounds_max,
+        scale=PENALTY_WEIGHT * max(straight, 1.0) / samples,
+    )
+    return PathProblem(
+        scenario=scenario,
+        handle_count=handles,
+        sample_count=samples,
+        free_axes=free_axes,
+        basis=interpolation_basis(handles + 2, samples),
+        cost=cost,
+    )
+
+
+def default_samples(scenario: Scenario) -> int:
+    """M: enough samples that no inflated zone fits between two (at least 50, at most 400)."""
+    straight = float(np.linalg.norm(scenario.goal - scenario.start))
+    _, radii = _relevant_zones(scenario)
+    if len(radii) == 0:
+        return 50
+    spacing = float(radii.min())  # a gap of one radius cannot skip a zone
+    return int(np.clip(math.ceil(1.5 * straight / spacing) + 1, 50, 400))
+
+
+def plan(
+    scenario: Scenario,
+    algorithm: str | None = None,
+    particles: int | None = None,
+    iterations: int | None = None,
+    seed: int | None = None,
+    handles: int | None = None,
+    samples: int | None = None,
+    progress: Progress | None = None,
+) -> PlanResult:
+    """Plan a path; arguments left ``None`` come from the scenario's planner settings.
+
+    The same scenario, settings and seed give the same result.
+    """
+    scenario = scenario.with_planner(
+        algorithm=algorithm,
+        particles=particles,
+        iterations=iterations,
+        seed=seed,
+        handles=handles,
+        samples=samples,
+    )
+    settings = scenario.planner
+    k = settings.handles or DEFAULT_HANDLES
+    m = settings.samples or default_samples(scenario)
+    began = time.perf_counter()
+    problem = build_problem(scenario, k, m)
+    swarm = optimise(
+        problem,
+        problem.lower,
+        problem.upper,
+        VARIANTS[settings.algorithm],
+        settings.particles,
+        settings.iterations,
+        np.random.default_rng(settings.seed),
+        progress,
+    )
+    best = swarm.best_position[None, :]
+    nodes = problem.nodes(best)[0]
+    rough_length = float(path_lengths(problem.paths(best))[0])
+    n_out = int(np.clip(math.ceil(rough_length / OUTPUT_SPACING) + 1, m, MAX_OUTPUT_SAMPLES))
+    path, smoothing, clearance = _final_path(scenario, nodes, problem.free_axes, n_out)
+    feasible = clearance >= scenario.clearance - _TOL and _inside(scenario, path)
+    return PlanResult(
+        scenario=scenario,
+        algorithm=settings.algorithm,
+        seed=settings.seed,
+        particles=settings.particles,
+        iterations=settings.iterations,
+        handle_count=k,
+        sample_count=m,
+        path=path,
+        handles=nodes[1:-1],
+        cost=swarm.best_cost,
+        length=float(path_lengths(path[None])[0]),
+        min_clearance=clearance,
+        feasible=bool(feasible),
+        smoothing=smoothing,
+        best_cost_history=swarm.best_cost_history,
+        diversity_history=swarm.diversity_history,
+        neighbourhood_history=swarm.neighbourhood_history,
+        wall_time=time.perf_counter() - began,
+    )
+
+
+def _final_path(
+    scenario: Scenario, nodes: np.ndarray, free_axes: np.ndarray, n_samples: int
+) -> tuple[np.ndarray, float, float]:
+    """Dense path, the smoothing used, and its clearance (m). Smoothed unless that hurts."""
+    best: tuple[np.ndarray, float, float] | None = None
+    for smoothing in (0.2, 0.0):
+        path = np.repeat(nodes[:1], n_samples, axis=0)
+        path[:, free_axes] = smooth_path(nodes[:, free_axes], n_samples, smoothing)
+        clearance = surface_clearance(path, scenario.nfz_centers, scenario.nfz_radii)
+        ok = clearance >= scenario.clearance - _TOL and _inside(scenario, path)
+        if best is None or ok:
+            best = (path, smoothing, clearance)
+        if ok:
+            break
+    assert best is not None
+    return best
+
+
+def _inside(scenario: Scenario, path: np.ndarray) -> bool:
+    return bool(
+        np.all(path >= scenario.bounds_min - _TOL) and np.all(path <= scenario.bounds_max + _TOL)
+    )
+
+
+def _relevant_zones(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Zones (centres, radii + clearance) that reach into the bounds box (or the plane)."""
+    radii = scenario.nfz_radii + scenario.clearance
+    nearest = np.clip(scenario.nfz_centers, scenario.bounds_min, scenario.bounds_max)
+    reach = np.linalg.norm(scenario.nfz_centers - nearest, axis=1) < radii
+    return scenario.nfz_centers[reach], radii[reach]
