@@ -1,0 +1,128 @@
+"""Every bad scenario gets one line on stderr naming file and field, exit 2, no file."""
+
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+import sys
+
+import pytest
+from click.testing import CliRunner
+from conftest import scene
+
+from uavplan.cli import main
+
+
+def _drop(key):
+    data = scene()
+    del data[key]
+    return data
+
+
+def _nan_text(old: str, new: str) -> str:
+    """A scenario as JSON text with ``old`` replaced by ``new`` (JSON allows NaN here)."""
+    text = json.dumps(scene())
+    assert old in text
+    return text.replace(old, new)
+
+
+def _set(path, value):
+    data = copy.deepcopy(scene())
+    target = data
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = value
+    return data
+
+
+BAD = {
+    "empty file": ("", "empty"),
+    "not json": ("{ nope", "not valid JSON"),
+    "not an object": ("[1, 2]", "expected a JSON object"),
+    "missing key": (_drop("goal"), "goal: missing required key"),
+    "unknown key": (scene(wind=3), "wind: unknown key"),
+    "wrong type": (_set(["start"], "here"), "start: expected a list of 3 numbers"),
+    "wrong length": (_set(["goal"], [1, 2]), "goal: expected a list of 3 numbers"),
+    "NaN": (_nan_text('"lat": 47.397742', '"lat": NaN'), "origin.lat: expected a finite"),
+    "nan in vector": (_nan_text('"start": [5, 5, 10]', '"start": [5, NaN, 10]'), "start[1]:"),
+    "infinity": (_nan_text('"radius": 12', '"radius": Infinity'), "nfz[0].radius: expected a"),
+    "radius zero": (_set(["nfz", 0, "radius"], 0), "nfz[0].radius: must be > 0"),
+    "radius negative": (_set(["nfz", 0, "radius"], -3), "nfz[0].radius: must be > 0"),
+    "lat": (_set(["origin", "lat"], 91.0), "origin.lat: latitude 91"),
+    "lon": (_set(["origin", "lon"], -180.5), "origin.lon: longitude -180.5"),
+    "bounds inverted": (_set(["bounds", "min"], [0, 200, 0]), "bounds: min[1] = 200"),
+    "start outside": (_set(["start"], [-1, 5, 10]), "start: [-1, 5, 10] is outside the bounds"),
+    "goal outside": (_set(["goal"], [95, 90, 41]), "goal: [95, 90, 41] is outside the bounds"),
+    "start in nfz": (_set(["start"], [50, 50, 20]), "start: [50, 50, 20] is inside nfz[0]"),
+    "goal in clearance": (_set(["goal"], [50, 50, 27.5]), "goal: [50, 50, 27.5] is inside nfz[0]"),
+    "unknown algorithm": (_set(["planner", "algorithm"], "gpso"), "unknown algorithm 'gpso'"),
+    "zero particles": (_set(["planner", "particles"], 0), "planner.particles: must be >= 1"),
+    "negative iterations": (_set(["planner", "iterations"], -5), "planner.iterations: must be"),
+    "unknown planner key": (_set(["planner", "speed"], 1), "planner.speed: unknown key"),
+}
+
+
+def _run(*args, cwd):
+    """The CLI in a real child process, as a user or script runs it."""
+    return subprocess.run(
+        [sys.executable, "-m", "uavplan", *args], capture_output=True, text=True, cwd=cwd
+    )
+
+
+def _run_inline(*args):
+    """The CLI in this process (fast); same exit codes and streams."""
+    return CliRunner().invoke(main, list(args))
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scenario_exits_2_with_one_line(case, write_scene, tmp_path):
+    content, expected = BAD[case]
+    path = write_scene(content)
+    out = tmp_path / "out.json"
+    result = _run_inline("plan", str(path), "-o", str(out))
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert str(path) in lines[0]
+    assert expected in lines[0]
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["scene.json"]
+
+
+def test_bad_scenario_in_child_process_has_no_traceback(write_scene, tmp_path):
+    path = write_scene(_set(["nfz", 0, "radius"], -1))
+    proc = _run("plan", str(path), "-o", str(tmp_path / "out.json"), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1
+    assert proc.stderr.startswith("uavplan: error: ")
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+
+
+def test_missing_file_exits_2(tmp_path):
+    result = _run_inline("plan", str(tmp_path / "nope.json"))
+    assert result.exit_code == 2
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "nope.json" in result.stderr
+
+
+def test_bad_cli_algorithm_exits_2(write_scene):
+    result = _run_inline("plan", str(write_scene(scene())), "-a", "gpso")
+    assert result.exit_code == 2
+    assert "gpso" in result.stderr
+
+
+def test_bad_cli_particles_exits_2(write_scene):
+    result = _run_inline("plan", str(write_scene(scene())), "--particles", "0")
+    assert result.exit_code == 2
+    assert "--particles" in result.stderr
+
+
+def test_unknown_output_extension_exits_2(write_scene, tmp_path):
+    out = tmp_path / "out.xyz"
+    result = _run_inline("plan", str(write_scene(scene())), "-o", str(out))
+    assert result.exit_code == 2
+    assert "out.xyz" in result.stderr
+    assert not out.exists()

@@ -1,0 +1,5 @@
+"""``python -m uavplan`` runs the CLI."""
+
+from .cli import main
+
+main(prog_name="uavplan")
