@@ -9,6 +9,8 @@ that to evaluate every particle at once; the final path uses scipy's
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.interpolate import make_interp_spline, splev, splprep
 
@@ -47,9 +49,12 @@ def smooth_path(nodes: np.ndarray, n_samples: int, smoothing: float = SMOOTHING)
     n = nodes.shape[0]
     weights = np.ones(n)
     weights[[0, -1]] = _ENDPOINT_WEIGHT
-    tck, _ = splprep(
-        list(nodes.T), u=node_parameters(n), w=weights, s=smoothing, k=_degree(n), quiet=1
-    )
+    with warnings.catch_warnings():
+        # FITPACK warns when it stops a hair short of fp = s; the spline is still valid.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        tck, _ = splprep(
+            list(nodes.T), u=node_parameters(n), w=weights, s=smoothing, k=_degree(n), quiet=1
+        )
     samples = np.column_stack(splev(np.linspace(0.0, 1.0, n_samples), tck))
     samples[0], samples[-1] = nodes[0], nodes[-1]
     return samples
