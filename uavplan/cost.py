@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 PENALTY_WEIGHT = 100.0  # beta
+_PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,24 +43,57 @@ class SwarmCost:
 
     def __call__(self, paths: np.ndarray) -> np.ndarray:
         """Cost (P,), metres, of ``paths`` (P, M, 3) of local ENU samples."""
-        length = path_lengths(paths)
-        return length + self.scale * self.violation(paths)
+        steps = np.diff(paths, axis=1)  # (P, M - 1, 3)
+        step_lengths = np.sqrt(np.einsum("pjk,pjk->pj", steps, steps))
+        return step_lengths.sum(axis=1) + self.scale * self._violation(paths, steps, step_lengths)
 
     def violation(self, paths: np.ndarray) -> np.ndarray:
         """Unitless violation (P,): summed NFZ depth ratios plus out-of-bounds ratios."""
-        n_paths, n_samples, _ = paths.shape
-        flat = paths.reshape(-1, 3)
+        steps = np.diff(paths, axis=1)
+        return self._violation(paths, steps, np.sqrt(np.einsum("pjk,pjk->pj", steps, steps)))
+
+    def _violation(self, paths, steps, step_lengths) -> np.ndarray:
+        n_paths = paths.shape[0]
         total = np.zeros(n_paths)
         if len(self.radii):
-            a = paths[:, :-1].reshape(-1, 3)
-            b = paths[:, 1:].reshape(-1, 3)
-            dist = np.sqrt(segment_squared_distances(a, b, self.centers))
-            depth = np.maximum(0.0, 1.0 - dist / self.radii)
-            total += depth.reshape(n_paths, -1).sum(axis=1)
+            starts = paths[:, :-1].reshape(-1, 3)
+            depth, segment = self._zone_depths(starts, steps.reshape(-1, 3), step_lengths.ravel())
+            per_path = steps.shape[1]
+            total += np.bincount(segment // per_path, weights=depth, minlength=n_paths)
         extent = np.maximum(self.bounds_max - self.bounds_min, 1.0)
-        outside = np.maximum(self.bounds_min - flat, 0.0) + np.maximum(flat - self.bounds_max, 0.0)
+        outside = np.maximum(self.bounds_min - paths, 0.0)
+        outside += np.maximum(paths - self.bounds_max, 0.0)
         total += (outside / extent).reshape(n_paths, -1).sum(axis=1)
         return total
+
+    def _zone_depths(self, a, d, lengths) -> tuple[np.ndarray, np.ndarray]:
+        """Depths max(0, 1 - d_ij / R_i) > 0 and their segment indices j, for segments a -> a + d.
+
+        Exact, but only for the pairs that can touch: a zone is skipped for a
+        segment when the segment's midpoint is farther than R_i + half its length
+        from the centre, tested for all pairs with one matrix product.
+        """
+        half = 0.5 * lengths + _PRUNE_SLACK
+        mid = a + 0.5 * d
+        # [m, 1, |m|^2 - h^2, h] . [-2c, |c|^2 - R^2, 1, -2R] = |m - c|^2 - (R + h)^2
+        rows = np.empty((len(a), 6))
+        rows[:, :3] = mid
+        rows[:, 3] = 1.0
+        rows[:, 4] = np.einsum("ij,ij->i", mid, mid) - half * half
+        rows[:, 5] = half
+        cols = np.empty((6, len(self.radii)))
+        cols[:3] = -2.0 * self.centers.T
+        cols[3] = np.einsum("ij,ij->i", self.centers, self.centers) - self.radii**2
+        cols[4] = 1.0
+        cols[5] = -2.0 * self.radii
+        segment, zone = np.nonzero(rows @ cols < 0.0)
+        to_center = self.centers[zone] - a[segment]
+        dj = d[segment]
+        dd = np.maximum(np.einsum("ij,ij->i", dj, dj), 1e-300)
+        t = np.clip(np.einsum("ij,ij->i", to_center, dj) / dd, 0.0, 1.0)
+        gap = to_center - t[:, None] * dj
+        dist = np.sqrt(np.einsum("ij,ij->i", gap, gap))
+        return np.maximum(0.0, 1.0 - dist / self.radii[zone]), segment
 
 
 def path_lengths(paths: np.ndarray) -> np.ndarray:
