@@ -1,0 +1,146 @@
+"""Turn a planned path (local ENU metres) into mission items an autopilot flies.
+
+Conventions:
+
+* **Home** is the start's ground point: local ``(start.x, start.y, 0)``, i.e. on
+  the scenario's z = 0 plane, whose height is ``origin.alt`` (m AMSL). Its
+  geodetic position comes from pymap3d; ``Home.alt`` is that point's altitude.
+* **Altitudes** are ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``: metres above home, so
+  an item's ``z`` is its geodetic altitude minus ``Home.alt`` (= local z up to the
+  tangent plane's rise, mm over a few hundred metres). The vehicle measures
+  relative altitude from where it arms: arm at the planned home, or every
+  altitude shifts by the difference.
+* The vehicle **takes off** straight up at home to the start's altitude, then flies
+  straight legs start -> waypoint 1 -> ... -> goal, then the end action.
+* Coordinates are rounded to 1e-7 degree (int32 ``x``/``y``) and altitudes to
+  1 mm; the reduction keeps ``QUANTISATION_MARGIN`` extra clearance for that.
+* The first item has ``current = 1``, as QGroundControl and MAVSDK send it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..geodesy import local2geodetic
+from ..scenario import Scenario
+from .item import (
+    MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_MISSION,
+    MissionItem,
+    deg_to_e7,
+)
+from .model import Home, Mission
+from .reduce import reduce_path
+
+END_ACTIONS = ("rtl", "land", "loiter", "none")
+FIRMWARES = ("ardupilot", "px4")
+QUANTISATION_MARGIN = 0.02  # m: 1e-7 degree is <= 1.1 cm; rounding moves a point <= 0.8 cm
+_SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1
+_THROTTLE_UNCHANGED = -1.0  # DO_CHANGE_SPEED param3
+
+
+@dataclass(frozen=True)
+class ExportSettings:
+    """How a path becomes a mission. Metres and metres per second."""
+
+    end: str = "rtl"  # one of END_ACTIONS
+    speed: float | None = None  # ground speed set after takeoff; None keeps the vehicle's
+    acceptance_radius: float = 1.0  # waypoint param2
+    tolerance: float = 1.0  # largest distance of a leg from the smoothed path
+    max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
+    firmware: str = "ardupilot"  # one of FIRMWARES
+
+
+def home_point(scenario: Scenario) -> np.ndarray:
+    """Home in local ENU metres: the start's ground point (z = 0)."""
+    return np.array([scenario.start[0], scenario.start[1], 0.0])
+
+
+def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings) -> Mission:
+    """Mission items for ``path`` (n, 3) local ENU, start first and goal last.
+
+    Raises :class:`InputError` for settings the mission cannot meet (too many
+    items, start on the ground) and :class:`UnsafeMissionError` when the path
+    itself cannot be flown as straight legs.
+    """
+    _check_settings(settings)
+    if scenario.start[2] <= 0.0:
+        raise InputError(
+            f"{scenario.source}: start: z = {scenario.start[2]:g} m is on the ground;"
+            " a mission needs a takeoff altitude above home (z > 0)"
+        )
+    kept = reduce_path(path, scenario, settings.tolerance, QUANTISATION_MARGIN)
+    points = np.vstack([home_point(scenario), path[kept]])  # home, start, waypoints..., goal
+    geo = local2geodetic(points, scenario.origin)
+    home = Home(lat=deg_to_e7(geo[0, 0]) / 1e7, lon=deg_to_e7(geo[0, 1]) / 1e7,
+                alt=round(float(geo[0, 2]), 3))
+    yaw = math.nan if settings.firmware == "px4" else 0.0  # PX4: NaN keeps its yaw mode
+    relative = [(g[0], g[1], round(float(g[2]) - home.alt, 3)) for g in geo[1:]]
+
+    takeoff_lat, takeoff_lon, takeoff_alt = relative[0]
+    commands = [_nav(MAV_CMD_NAV_TAKEOFF, takeoff_lat, takeoff_lon, takeoff_alt, param4=yaw)]
+    if settings.speed is not None:
+        commands.append(_do(MAV_CMD_DO_CHANGE_SPEED, _SPEED_TYPE_GROUND, settings.speed,
+                            _THROTTLE_UNCHANGED))
+    commands += [
+        _nav(MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param2=settings.acceptance_radius, param4=yaw)
+        for lat, lon, alt in relative[1:]
+    ]
+    goal_lat, goal_lon, goal_alt = relative[-1]
+    if settings.end == "rtl":
+        commands.append(_do(MAV_CMD_NAV_RETURN_TO_LAUNCH))
+    elif settings.end == "land":
+        commands.append(_nav(MAV_CMD_NAV_LAND, goal_lat, goal_lon, 0.0, param4=yaw))
+    elif settings.end == "loiter":
+        commands.append(_nav(MAV_CMD_NAV_LOITER_UNLIM, goal_lat, goal_lon, goal_alt, param4=yaw))
+
+    if len(commands) > settings.max_items:
+        raise InputError(
+            f"the mission needs {len(commands)} items at --tolerance {settings.tolerance:g} m,"
+            f" more than --max-items {settings.max_items}; raise --tolerance or --max-items"
+        )
+    items = [
+        MissionItem(seq=seq, current=int(seq == 0), **fields)
+        for seq, fields in enumerate(commands)
+    ]
+    hover = settings.speed if settings.speed is not None else Mission.hover_speed
+    return Mission(items=items, home=home, firmware=settings.firmware, hover_speed=hover)
+
+
+def _nav(command: int, lat: float, lon: float, alt: float, **params: float) -> dict:
+    """Fields of a positional item in ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``."""
+    return dict(frame=MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=command,
+                x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt, **params)
+
+
+def _do(command: int, param1: float = 0.0, param2: float = 0.0, param3: float = 0.0) -> dict:
+    """Fields of an item without a position (``MAV_FRAME_MISSION``)."""
+    return dict(frame=MAV_FRAME_MISSION, command=command,
+                param1=param1, param2=param2, param3=param3)
+
+
+def _check_settings(settings: ExportSettings) -> None:
+    if settings.end not in END_ACTIONS:
+        raise InputError(f"unknown end action {settings.end!r} (choose {', '.join(END_ACTIONS)})")
+    if settings.firmware not in FIRMWARES:
+        raise InputError(f"unknown firmware {settings.firmware!r} (choose {', '.join(FIRMWARES)})")
+    if not settings.tolerance > 0:
+        raise InputError(f"--tolerance must be > 0 m (got {settings.tolerance:g})")
+    if not settings.acceptance_radius > 0:
+        raise InputError(
+            f"--acceptance-radius must be > 0 m (got {settings.acceptance_radius:g})"
+        )
+    if settings.speed is not None and not settings.speed > 0:
+        raise InputError(f"--speed must be > 0 m/s (got {settings.speed:g})")
+    if settings.max_items < 2:
+        raise InputError(f"--max-items must be >= 2 (got {settings.max_items})")

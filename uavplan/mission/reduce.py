@@ -1,0 +1,89 @@
+"""Waypoint reduction: few straight legs that stay close to a dense path and clear every NFZ.
+
+From the current path index ``i`` the next waypoint is the farthest sample ``j``
+whose chord ``path[i] -> path[j]``
+
+* passes within ``tolerance`` m of every sample between them,
+* clears every NFZ surface by ``clearance + margin`` m (exact segment-sphere distance),
+* has both ends inside the bounds (a box is convex, so then the whole chord is).
+
+Candidates are judged in blocks of ``_BLOCK`` chords with one matrix product each;
+the search from ``i`` stops at the first block in which no chord meets the tolerance.
+All lengths are metres in the scenario's local ENU frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..cost import segment_squared_distances
+from ..errors import UnsafeMissionError
+from ..scenario import Scenario
+
+_BLOCK = 256  # chords judged per matrix product
+_BOUNDS_SLACK = 1e-6  # m, the planner's own feasibility slack
+
+
+def reduce_path(path: np.ndarray, scenario: Scenario, tolerance: float, margin: float) -> list[int]:
+    """Indices into ``path`` (n, 3) of the kept waypoints, 0 and n - 1 included.
+
+    ``margin`` (m) is added to the scenario's clearance, e.g. to absorb rounding of
+    the waypoints to the 1e-7 degree resolution of mission items.
+    Raises :class:`UnsafeMissionError` when even two neighbouring samples are too
+    close to a zone or out of bounds.
+    """
+    kept = [0]
+    last = len(path) - 1
+    while kept[-1] < last:
+        kept.append(_farthest_reach(path, kept[-1], scenario, tolerance, margin))
+    return kept
+
+
+def _farthest_reach(
+    path: np.ndarray, i: int, scenario: Scenario, tolerance: float, margin: float
+) -> int:
+    best = None
+    for first in range(i + 1, len(path), _BLOCK):
+        ends = np.arange(first, min(first + _BLOCK, len(path)))
+        close = _max_deviation(path, i, ends) <= tolerance
+        ok = close & _clear(path[i], path[ends], scenario, margin) & _inside(path[ends], scenario)
+        if ok.any():
+            best = int(ends[ok][-1])
+        if not close.any():
+            break
+    if best is None:
+        raise UnsafeMissionError(
+            f"path samples {i} -> {i + 1} come closer to an NFZ than the clearance"
+            f" {scenario.clearance:g} m + {margin:g} m, or leave the bounds"
+        )
+    return best
+
+
+def _max_deviation(path: np.ndarray, i: int, ends: np.ndarray) -> np.ndarray:
+    """Largest distance (m) of samples strictly between ``i`` and each end to its chord."""
+    inner = path[i + 1 : ends[-1]] - path[i]  # (K, 3) samples i+1 .. last end - 1
+    if len(inner) == 0:
+        return np.zeros(len(ends))
+    chords = path[ends] - path[i]  # (B, 3)
+    along = chords @ inner.T  # (B, K)
+    chord2 = np.maximum((chords**2).sum(axis=1), 1e-300)[:, None]
+    t = np.clip(along / chord2, 0.0, 1.0)
+    off2 = (inner**2).sum(axis=1)[None, :] - 2.0 * t * along + t * t * chord2
+    between = np.arange(i + 1, ends[-1])[None, :] < ends[:, None]
+    off2 = np.where(between, off2, 0.0)
+    return np.sqrt(np.maximum(off2.max(axis=1), 0.0))
+
+
+def _clear(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float) -> np.ndarray:
+    """Whether each chord ``a -> ends[k]`` clears every zone by clearance + margin."""
+    if scenario.nfz_count == 0:
+        return np.ones(len(ends), dtype=bool)
+    starts = np.broadcast_to(a, ends.shape)
+    dist = np.sqrt(segment_squared_distances(starts, ends, scenario.nfz_centers))
+    reach = scenario.nfz_radii + scenario.clearance + margin
+    return np.all(dist >= reach, axis=1)
+
+
+def _inside(points: np.ndarray, scenario: Scenario) -> np.ndarray:
+    low = np.all(points >= scenario.bounds_min - _BOUNDS_SLACK, axis=1)
+    return low & np.all(points <= scenario.bounds_max + _BOUNDS_SLACK, axis=1)

@@ -1,0 +1,206 @@
+"""The flown-leg guarantee: judge the straight legs a vehicle flies, from the items alone.
+
+:func:`flown_route` replays the items from home the way ArduPilot and PX4 fly
+them: ``TAKEOFF`` climbs vertically where the vehicle is, then goes to the item's
+position if it has one; ``WAYPOINT`` and ``LOITER_*`` fly straight to their
+position; ``LAND`` flies level to its position, then descends vertically; a
+position of 0, 0 means "here". ``RETURN_TO_LAUNCH`` ends the route: the autopilot
+flies it at its own return altitude, which no mission file records, so it is
+reported as not checked. Anything that does not fly a straight leg (splines,
+loiter circles, jumps, terrain frames) cannot be verified and counts as unsafe.
+
+Every leg is judged against every NFZ with the exact segment-sphere distance and,
+except the climb from and the descent to the ground, against the bounds.
+Geodetic item positions go to the scenario's local frame with pymap3d; relative
+altitudes are taken above the mission's planned home altitude.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..cost import segment_squared_distances
+from ..errors import InputError, UnsafeMissionError
+from ..geodesy import geodetic2local
+from ..scenario import Scenario
+from .item import (
+    MAV_CMD_DO_JUMP,
+    MAV_CMD_NAV_DELAY,
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_LAST,
+    MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_LOITER_TO_ALT,
+    MAV_CMD_NAV_LOITER_TURNS,
+    MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_INT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
+from .model import Mission
+
+BOUNDS_SLACK = 0.01  # m: the 1e-7 degree resolution of item coordinates
+CLEARANCE_SLACK = 1e-6  # m: floating-point slack of the geodetic conversion
+_STRAIGHT = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TO_ALT)
+_CIRCLING = (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME)  # straight when radius 0
+_RELATIVE = (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+_ABSOLUTE = (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT)
+
+
+@dataclass(frozen=True, eq=False)
+class FlownRoute:
+    """The polyline a mission flies, local ENU metres, home first."""
+
+    points: np.ndarray  # (m, 3)
+    labels: list[str]  # what puts the vehicle at each point: "home", "seq 3", ...
+    airborne: np.ndarray  # (m - 1,) bool: leg judged against the bounds too
+    unverified: list[str] = field(default_factory=list)  # items no straight leg describes
+    notes: list[str] = field(default_factory=list)  # flown but not checked (RTL)
+
+    @property
+    def length(self) -> float:
+        """Total length of the legs, m."""
+        return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
+
+    def leg_name(self, k: int) -> str:
+        return f"{self.labels[k]} -> {self.labels[k + 1]}"
+
+
+@dataclass(frozen=True)
+class LegViolation:
+    """One leg that breaks the guarantee. Metres."""
+
+    leg: str  # "seq 3 -> seq 4"
+    nfz: int | None  # index of the zone, or None for a bounds fault
+    clearance: float  # distance to that zone's surface (negative: inside); nan for bounds
+    message: str
+
+
+@dataclass(frozen=True, eq=False)
+class SafetyReport:
+    """The verdict on every flown leg of a mission against one scenario."""
+
+    route: FlownRoute
+    leg_clearance: np.ndarray  # (m - 1,) m to the nearest NFZ surface; inf without zones
+    leg_nearest: np.ndarray  # (m - 1,) index of that zone, -1 without zones
+    violations: list[LegViolation]
+    required: float  # the scenario's clearance, m
+
+    @property
+    def safe(self) -> bool:
+        return not self.violations and not self.route.unverified
+
+    @property
+    def min_clearance(self) -> float:
+        return float(self.leg_clearance.min()) if len(self.leg_clearance) else float("inf")
+
+    def problems(self) -> list[str]:
+        """One line per violation or unverifiable item."""
+        return [v.message for v in self.violations] + self.route.unverified
+
+
+def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
+    """Replay ``mission.items`` from home into local ENU legs (see the module docstring)."""
+    if mission.home is None:
+        raise InputError("the mission has no home position: relative altitudes are undefined")
+    home = mission.home
+    coords = [(home.lat, home.lon, home.alt)]
+    labels = ["home"]
+    airborne: list[bool] = []
+    unverified: list[str] = []
+    notes: list[str] = []
+
+    def go(lat: float, lon: float, alt: float, label: str, in_air: bool) -> None:
+        coords.append((lat, lon, alt))
+        labels.append(label)
+        airborne.append(in_air)
+
+    for item in mission.items:
+        label = f"seq {item.seq}"
+        cmd = item.command
+        if cmd == MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            notes.append(f"{label}: return to launch is flown at the autopilot's return"
+                         " altitude, not checked")
+            break
+        if cmd == MAV_CMD_DO_JUMP:
+            unverified.append(f"{label}: DO_JUMP repeats legs that are not checked")
+            continue
+        if cmd > MAV_CMD_NAV_LAST or cmd == MAV_CMD_NAV_DELAY:
+            continue  # DO_/CONDITION_ commands and delays do not move the vehicle
+        straight = cmd in _STRAIGHT or (cmd in _CIRCLING and item.param3 == 0.0)
+        if not (straight or cmd in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_LAND)):
+            unverified.append(f"{label}: command {cmd} does not fly a straight leg")
+            continue
+        if item.frame not in _RELATIVE + _ABSOLUTE:
+            unverified.append(f"{label}: frame {item.frame} is not a global altitude frame")
+            continue
+        here_lat, here_lon, here_alt = coords[-1]
+        lat, lon = (here_lat, here_lon) if item.x == 0 and item.y == 0 else (item.lat, item.lon)
+        alt = item.z + home.alt if item.frame in _RELATIVE else item.z
+        if cmd == MAV_CMD_NAV_TAKEOFF:
+            go(here_lat, here_lon, alt, f"{label} (climb)", False)
+            go(lat, lon, alt, label, True)
+        elif cmd == MAV_CMD_NAV_LAND:
+            go(lat, lon, here_alt, f"{label} (approach)", True)
+            go(lat, lon, alt, label, False)
+        else:
+            go(lat, lon, alt, label, True)
+
+    return FlownRoute(
+        points=geodetic2local(np.array(coords), scenario.origin),
+        labels=labels,
+        airborne=np.array(airborne, dtype=bool),
+        unverified=unverified,
+        notes=notes,
+    )
+
+
+def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
+    """Judge every flown leg of ``mission`` against the NFZs and bounds of ``scenario``."""
+    route = flown_route(mission, scenario)
+    a, b = route.points[:-1], route.points[1:]
+    n_legs = len(a)
+    violations: list[LegViolation] = []
+    clearance = np.full(n_legs, np.inf)
+    nearest = np.full(n_legs, -1)
+    if scenario.nfz_count and n_legs:
+        gap = np.sqrt(segment_squared_distances(a, b, scenario.nfz_centers)) - scenario.nfz_radii
+        nearest = np.argmin(gap, axis=1)
+        clearance = gap[np.arange(n_legs), nearest]
+        for k, zone in zip(*np.nonzero(gap < scenario.clearance - CLEARANCE_SLACK), strict=True):
+            found = float(gap[k, zone])
+            violations.append(LegViolation(
+                leg=route.leg_name(k), nfz=int(zone), clearance=found,
+                message=f"leg {route.leg_name(k)}: clearance {found:.3f} m to nfz[{zone}],"
+                        f" {scenario.clearance:g} m required",
+            ))
+    low, high = scenario.bounds_min - BOUNDS_SLACK, scenario.bounds_max + BOUNDS_SLACK
+    for k in np.nonzero(route.airborne)[0]:
+        for end in (a[k], b[k]):
+            if np.any(end < low) or np.any(end > high):
+                violations.append(LegViolation(
+                    leg=route.leg_name(k), nfz=None, clearance=float("nan"),
+                    message=f"leg {route.leg_name(k)}: point {_fmt(end)} is outside the bounds"
+                            f" {_fmt(scenario.bounds_min)}..{_fmt(scenario.bounds_max)}",
+                ))
+                break
+    return SafetyReport(route, clearance, nearest, violations, scenario.clearance)
+
+
+def ensure_safe(mission: Mission, scenario: Scenario) -> SafetyReport:
+    """:func:`assess`, raising :class:`UnsafeMissionError` on the first problem."""
+    report = assess(mission, scenario)
+    problems = report.problems()
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise UnsafeMissionError(problems[0] + more)
+    return report
+
+
+def _fmt(p: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.2f}" for x in p) + "]"
