@@ -22,7 +22,7 @@ from .pso import VARIANTS, Progress, optimise
 from .scenario import Scenario
 from .spline import interpolation_basis, smooth_path
 
-DEFAULT_HANDLES = 5
+DEFAULT_HANDLES = 3  # evidence: scripts/choose_handles_samples.py, README
 OUTPUT_SPACING = 0.5  # m between output samples (at most MAX_OUTPUT_SAMPLES)
 MAX_OUTPUT_SAMPLES = 5000
 PLANNING_MARGIN = 0.1  # m added to every zone in the swarm's cost: slack for straight legs

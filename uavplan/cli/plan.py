@@ -22,7 +22,7 @@ OUTPUT_SUFFIXES = (".json",)
 @click.option("--particles", type=click.IntRange(min=1), help="Swarm size [scenario or 100].")
 @click.option("--iterations", type=click.IntRange(min=1), help="Iterations [scenario or 100].")
 @click.option("--seed", type=int, help="Random seed; the same seed gives the same path [1].")
-@click.option("--handles", type=click.IntRange(min=1), help="Handle points K [5].")
+@click.option("--handles", type=click.IntRange(min=1), help="Handle points K [3].")
 @click.option("--samples", type=click.IntRange(min=8), help="Path samples M in the swarm [auto].")
 @click.option(
     "-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
