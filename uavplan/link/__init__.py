@@ -1,0 +1,1 @@
+"""Talking to vehicles: connection URLs, the mission protocol, upload and verification."""

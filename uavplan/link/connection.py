@@ -1,0 +1,102 @@
+"""A pymavlink MAVLink 2 connection to one vehicle: heartbeats both ways, bounded waits."""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+from ..errors import InputError, LinkTimeoutError
+from .deadline import Deadline
+from .url import LinkUrl
+from .wire import autopilot_from_heartbeat
+
+# mission_type is a MAVLink 2 extension field: pymavlink must speak MAVLink 2.
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil  # noqa: E402
+
+mavutil.set_dialect("common")
+mavlink = mavutil.mavlink
+
+GCS_SYSTEM_ID = 255
+GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
+HEARTBEAT_PERIOD = 1.0  # s
+POLL_SLICE = 0.05  # s: longest single blocking read, so heartbeats stay on time
+
+
+class MavlinkLink:
+    """One open connection; :meth:`wait_vehicle` finds the autopilot to talk to."""
+
+    def __init__(self, url: LinkUrl, deadline: Deadline, signing_key: bytes | None = None):
+        self.url = url
+        self.deadline = deadline
+        self.target_system = 0
+        self.target_component = 0
+        self.autopilot = "generic"
+        try:
+            self.conn = mavutil.mavlink_connection(
+                url.pymavlink_device(), baud=url.baud, source_system=GCS_SYSTEM_ID,
+                source_component=GCS_COMPONENT_ID, autoreconnect=False, retries=0,
+            )
+        except OSError as err:
+            reason = err.strerror or str(err)
+            if url.scheme == "tcp":
+                raise LinkTimeoutError(f"no vehicle at {url}: {reason}") from None
+            raise InputError(f"cannot open {url}: {reason}") from None
+        if signing_key is not None:
+            self.conn.setup_signing(signing_key, sign_outgoing=True)
+        self._last_heartbeat = 0.0
+
+    @property
+    def mav(self) -> Any:
+        """The pymavlink encoder: ``link.mav.mission_count_send(...)`` etc."""
+        return self.conn.mav
+
+    def wait_vehicle(self) -> str:
+        """Wait for an autopilot ``HEARTBEAT``; return "ardupilot", "px4" or "generic"."""
+        while True:
+            msg = self.recv({"HEARTBEAT"}, self.deadline.remaining(), any_source=True)
+            if msg is None:
+                raise LinkTimeoutError(
+                    f"no vehicle: no autopilot heartbeat on {self.url}"
+                    f" within {self.deadline.seconds:g} s"
+                )
+            if msg.type != mavlink.MAV_TYPE_GCS and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
+                self.target_system = msg.get_srcSystem()
+                self.target_component = msg.get_srcComponent()
+                self.autopilot = autopilot_from_heartbeat(msg.autopilot)
+                return self.autopilot
+
+    def recv(self, types: set[str], timeout: float, any_source: bool = False) -> Any | None:
+        """The next message of one of ``types`` from the vehicle, or ``None`` after ``timeout``.
+
+        Never waits past the deadline. Sends our GCS heartbeat every second meanwhile,
+        which also tells a ``udpin`` vehicle where we are.
+        """
+        end = time.monotonic() + min(timeout, self.deadline.remaining())
+        while True:
+            self._heartbeat_if_due()
+            left = end - time.monotonic()
+            if left <= 0:
+                return None
+            msg = self.conn.recv_match(
+                type=list(types), blocking=True, timeout=min(left, POLL_SLICE)
+            )
+            if msg is None:
+                continue
+            if any_source or (
+                msg.get_srcSystem() == self.target_system
+                and msg.get_srcComponent() == self.target_component
+            ):
+                return msg
+
+    def _heartbeat_if_due(self) -> None:
+        now = time.monotonic()
+        if now - self._last_heartbeat >= HEARTBEAT_PERIOD:
+            self._last_heartbeat = now
+            self.conn.mav.heartbeat_send(
+                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
+            )
+
+    def close(self) -> None:
+        self.conn.close()

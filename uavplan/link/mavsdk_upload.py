@@ -1,0 +1,158 @@
+"""Mission transfers through MAVSDK's ``MissionRaw`` plugin (``--via mavsdk``).
+
+Same interface as :class:`uavplan.link.protocol.MissionProtocol`, so the caller
+applies the same autopilot conventions and the same verification. MAVSDK runs the
+mission protocol itself; this module only waits for it within the deadline and
+maps its results onto uavplan's errors.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from mavsdk import (
+    Autopilot,
+    ComponentType,
+    Configuration,
+    ConnectionResult,
+    Mavsdk,
+    MavsdkError,
+)
+from mavsdk.plugins.mission_raw import MissionItem as RawItem
+from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
+
+from ..errors import InputError, LinkTimeoutError, VehicleRejectedError
+from ..mission.item import (
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_RALLY,
+    MissionItem,
+)
+from .deadline import Deadline
+from .protocol import KIND, Progress
+from .url import LinkUrl
+
+# Results that mean the link, not the vehicle's judgement, failed.
+LINK_FAILURES = {
+    MissionRawResult.TIMEOUT, MissionRawResult.NO_SYSTEM, MissionRawResult.BUSY,
+    MissionRawResult.TRANSFER_CANCELLED,
+}
+AUTOPILOT_NAMES = {Autopilot.ARDUPILOT: "ardupilot", Autopilot.PX4: "px4"}
+
+
+class MavsdkMissions:
+    """A MAVSDK ground station connected to the first autopilot on ``url``."""
+
+    def __init__(self, url: LinkUrl, deadline: Deadline) -> None:
+        self.url = url
+        self.deadline = deadline
+        self._mavsdk = Mavsdk(
+            Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+        )
+        try:
+            result = self._mavsdk.add_any_connection(url.mavsdk_url())
+            if result != ConnectionResult.SUCCESS:
+                raise InputError(f"cannot open {url} with MAVSDK: {result.name}")
+            system = self._mavsdk.first_autopilot(max(deadline.remaining(), 0.1))
+            if system is None:
+                raise LinkTimeoutError(
+                    f"no vehicle: no autopilot heartbeat on {url} within {deadline.seconds:g} s"
+                )
+            self.autopilot = AUTOPILOT_NAMES.get(system.autopilot_type(), "generic")
+            self._raw = MissionRaw(system)
+        except BaseException:
+            self._mavsdk.destroy()
+            raise
+
+    def upload(
+        self, items: list[MissionItem], mission_type: int, first_index: int = 0,
+        progress: Progress | None = None,
+    ) -> None:
+        """Upload ``items`` (wire numbering) with ``MissionRaw``; errors as the pymavlink path."""
+        start = {
+            MAV_MISSION_TYPE_MISSION: self._raw.upload_mission_async,
+            MAV_MISSION_TYPE_FENCE: self._raw.upload_geofence_async,
+            MAV_MISSION_TYPE_RALLY: self._raw.upload_rally_points_async,
+        }[mission_type]
+        raw_items = [to_raw(item) for item in items]
+        if mission_type == MAV_MISSION_TYPE_MISSION and raw_items and not any(
+            raw.current for raw in raw_items
+        ):
+            raw_items[0].current = 1  # MAVSDK refuses a mission without one (CURRENT_INVALID)
+        result, _ = self._wait(lambda done: start(raw_items, lambda r, _ud: done(r, None)),
+                               self._raw.cancel_mission_upload, f"{KIND[mission_type]} upload")
+        self._check(result, f"{KIND[mission_type]} upload")
+        if progress is not None:
+            progress(len(items), len(items))
+
+    def download(self, mission_type: int, progress: Progress | None = None) -> list[MissionItem]:
+        """The vehicle's ``mission_type`` list (wire numbering) via ``MissionRaw``."""
+        start = {
+            MAV_MISSION_TYPE_MISSION: self._raw.download_mission_async,
+            MAV_MISSION_TYPE_FENCE: self._raw.download_geofence_async,
+            MAV_MISSION_TYPE_RALLY: self._raw.download_rallypoints_async,
+        }[mission_type]
+        result, raw_items = self._wait(
+            lambda done: start(lambda r, data, _ud: done(r, data)),
+            self._raw.cancel_mission_download, f"{KIND[mission_type]} download",
+        )
+        if result == MissionRawResult.NO_MISSION_AVAILABLE:
+            return []
+        self._check(result, f"{KIND[mission_type]} download")
+        items = [from_raw(raw, mission_type) for raw in raw_items]
+        if progress is not None:
+            progress(len(items), len(items))
+        return items
+
+    def _wait(
+        self, start: Callable[[Callable[[Any, Any], None]], None],
+        cancel: Callable[[], Any], what: str,
+    ) -> tuple[MissionRawResult, Any]:
+        """Run an async MissionRaw call; cancel it if the deadline passes first."""
+        finished = threading.Event()
+        outcome: list[tuple[MissionRawResult, Any]] = []
+
+        def done(result: MissionRawResult, data: Any) -> None:
+            outcome.append((result, data))
+            finished.set()
+
+        start(done)
+        if not finished.wait(self.deadline.remaining()):
+            with contextlib.suppress(MavsdkError):  # the transfer may be gone already
+                cancel()
+            raise LinkTimeoutError(f"link timeout: MAVSDK {what} did not finish in time")
+        return outcome[0]
+
+    @staticmethod
+    def _check(result: MissionRawResult, what: str) -> None:
+        if result == MissionRawResult.SUCCESS:
+            return
+        if result in LINK_FAILURES:
+            raise LinkTimeoutError(f"link timeout: MAVSDK {what} failed: {result.name}")
+        raise VehicleRejectedError(f"vehicle rejected the {what} (MAVSDK {result.name})")
+
+    def close(self) -> None:
+        self._mavsdk.destroy()
+
+
+def to_raw(item: MissionItem) -> RawItem:
+    """A :class:`MissionItem` as MAVSDK's ``MissionRaw.MissionItem``."""
+    return RawItem(
+        seq=item.seq, frame=item.frame, command=item.command, current=item.current,
+        autocontinue=item.autocontinue, param1=item.param1, param2=item.param2,
+        param3=item.param3, param4=item.param4, x=item.x, y=item.y, z=item.z,
+        mission_type=item.mission_type,
+    )
+
+
+def from_raw(raw: RawItem, mission_type: int) -> MissionItem:
+    """MAVSDK's item back as a :class:`MissionItem` of ``mission_type``."""
+    return MissionItem(
+        seq=raw.seq, frame=raw.frame, command=raw.command, current=raw.current,
+        autocontinue=raw.autocontinue, param1=raw.param1, param2=raw.param2,
+        param3=raw.param3, param4=raw.param4, x=raw.x, y=raw.y, z=raw.z,
+        mission_type=raw.mission_type if raw.mission_type else mission_type,
+    )

@@ -1,0 +1,273 @@
+"""The MAVLink mission protocol, ground side: upload, download and clear.
+
+Follows https://mavlink.io/en/services/mission.html for each ``mission_type``
+(mission, fence, rally). Timeouts and retries are the spec's: 1.5 s for the first
+answer of a transfer, 250 ms per item, at most 5 retries of a step; a transfer that
+fails is cancelled with ``MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED)`` so the
+vehicle does not wait for it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ..errors import LinkTimeoutError, VehicleRejectedError
+from ..mission.item import (
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_RALLY,
+    MissionItem,
+)
+from .connection import MavlinkLink, mavlink
+
+STEP_TIMEOUT = 1.5  # s: waiting for MISSION_COUNT, the first request or an ACK
+ITEM_TIMEOUT = 0.25  # s: waiting for the next item or request
+MAX_RETRIES = 5
+
+KIND = {
+    MAV_MISSION_TYPE_MISSION: "mission",
+    MAV_MISSION_TYPE_FENCE: "fence",
+    MAV_MISSION_TYPE_RALLY: "rally",
+}
+
+Progress = Callable[[int, int], None]
+
+
+class AckLostError(LinkTimeoutError):
+    """Every item was sent but the final ``MISSION_ACK`` never came: read back to know."""
+
+
+def result_name(result: int) -> str:
+    """``MAV_MISSION_RESULT`` value → its name, e.g. 5 → ``MAV_MISSION_INVALID_PARAM1``."""
+    entry = mavlink.enums["MAV_MISSION_RESULT"].get(result)
+    return entry.name if entry is not None else f"MAV_MISSION_RESULT {result}"
+
+
+class MissionProtocol:
+    """Mission transfers with the vehicle behind ``link`` (after ``wait_vehicle``)."""
+
+    def __init__(self, link: MavlinkLink) -> None:
+        self.link = link
+
+    @property
+    def autopilot(self) -> str:
+        """The vehicle's autopilot family, from its HEARTBEAT."""
+        return self.link.autopilot
+
+    def close(self) -> None:
+        self.link.close()
+
+    # ---- upload -------------------------------------------------------------------
+
+    def upload(
+        self, items: list[MissionItem], mission_type: int, first_index: int = 0,
+        progress: Progress | None = None,
+    ) -> None:
+        """Send ``items`` (wire numbering, seq 0..n-1) as the vehicle's ``mission_type`` list.
+
+        Answers every ``MISSION_REQUEST_INT`` and legacy ``MISSION_REQUEST`` with
+        ``MISSION_ITEM_INT``, in whatever order and as often as the vehicle asks.
+        ``first_index`` is the wire seq of the file's item 0 (1 on ArduPilot, where
+        seq 0 is home), used only to name items in errors.
+        Raises :class:`VehicleRejectedError` on a NACK, :class:`LinkTimeoutError` when
+        the vehicle falls silent, :class:`AckLostError` if only the final ACK is missing.
+        """
+        kind = KIND[mission_type]
+        count = len(items)
+        link = self.link
+        self._send_count(count, mission_type)
+        last_seq: int | None = None
+        highest = -1
+        retries = 0
+        while True:
+            timeout = STEP_TIMEOUT if last_seq is None else ITEM_TIMEOUT
+            msg = link.recv({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}, timeout)
+            if msg is None:
+                retries += 1
+                if retries > MAX_RETRIES or link.deadline.expired():
+                    self._cancel(mission_type)
+                    if highest == count - 1:
+                        raise AckLostError(
+                            f"link timeout: the vehicle did not acknowledge the {kind} upload"
+                        )
+                    raise LinkTimeoutError(self._silence(kind, last_seq, count, first_index))
+                if last_seq is None:
+                    self._send_count(count, mission_type)
+                else:
+                    self._send_item(items[last_seq])
+                continue
+            if getattr(msg, "mission_type", mission_type) != mission_type:
+                continue
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                    if highest == count - 1:
+                        return
+                    continue  # a stale ACK from an earlier transfer
+                raise VehicleRejectedError(
+                    self._nack(kind, msg.type, last_seq, count, first_index)
+                )
+            if not 0 <= msg.seq < count:
+                continue
+            self._send_item(items[msg.seq])
+            last_seq = msg.seq
+            retries = 0
+            if msg.seq > highest:
+                highest = msg.seq
+                if progress is not None:
+                    progress(highest + 1, count)
+
+    def _send_count(self, count: int, mission_type: int) -> None:
+        link = self.link
+        link.mav.mission_count_send(
+            link.target_system, link.target_component, count, mission_type
+        )
+
+    def _send_item(self, item: MissionItem) -> None:
+        link = self.link
+        link.mav.mission_item_int_send(
+            link.target_system, link.target_component, item.seq, item.frame, item.command,
+            item.current, item.autocontinue, item.param1, item.param2, item.param3,
+            item.param4, item.x, item.y, item.z, item.mission_type,
+        )
+
+    # ---- download -----------------------------------------------------------------
+
+    def download(self, mission_type: int, progress: Progress | None = None) -> list[MissionItem]:
+        """The vehicle's ``mission_type`` list, wire numbering (seq 0..n-1).
+
+        Requests items in sequence, keeps duplicates and out-of-order items it gets,
+        and always ends with ``MISSION_ACK`` (also for a count of 0).
+        """
+        kind = KIND[mission_type]
+        count = self._request_count(mission_type, kind)
+        received: dict[int, MissionItem] = {}
+        wanted = 0
+        retries = 0
+        if count:
+            self._request_item(wanted, mission_type)
+        while len(received) < count:
+            msg = self.link.recv({"MISSION_ITEM_INT", "MISSION_ACK"}, ITEM_TIMEOUT)
+            if msg is None:
+                retries += 1
+                if retries > MAX_RETRIES or self.link.deadline.expired():
+                    self._cancel(mission_type)
+                    raise LinkTimeoutError(
+                        f"link timeout: {kind} item {wanted} of {count} did not arrive"
+                        f" after {MAX_RETRIES} retries"
+                    )
+                self._request_item(wanted, mission_type)
+                continue
+            if msg.mission_type != mission_type:
+                continue
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                    raise VehicleRejectedError(
+                        f"vehicle refused to send {kind} item {wanted}: {result_name(msg.type)}"
+                    )
+                continue
+            if 0 <= msg.seq < count and msg.seq not in received:
+                received[msg.seq] = item_from_message(msg)
+                if progress is not None:
+                    progress(len(received), count)
+            if wanted in received and len(received) < count:
+                wanted = min(set(range(count)) - received.keys())
+                retries = 0
+                self._request_item(wanted, mission_type)
+        self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
+        return [received[seq] for seq in range(count)]
+
+    def _request_count(self, mission_type: int, kind: str) -> int:
+        link = self.link
+        for _attempt in range(MAX_RETRIES + 1):
+            link.mav.mission_request_list_send(
+                link.target_system, link.target_component, mission_type
+            )
+            msg = link.recv({"MISSION_COUNT", "MISSION_ACK"}, STEP_TIMEOUT)
+            while msg is not None and msg.mission_type != mission_type:
+                msg = link.recv({"MISSION_COUNT", "MISSION_ACK"}, STEP_TIMEOUT)
+            if msg is None:
+                if link.deadline.expired():
+                    break
+                continue
+            if msg.get_type() == "MISSION_COUNT":
+                return msg.count
+            if msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                raise VehicleRejectedError(
+                    f"vehicle refused to send its {kind} list: {result_name(msg.type)}"
+                )
+        raise LinkTimeoutError(f"link timeout: the vehicle did not send its {kind} count")
+
+    def _request_item(self, seq: int, mission_type: int) -> None:
+        link = self.link
+        link.mav.mission_request_int_send(
+            link.target_system, link.target_component, seq, mission_type
+        )
+
+    # ---- clear --------------------------------------------------------------------
+
+    def clear(self, mission_type: int) -> None:
+        """Delete the vehicle's ``mission_type`` list (``MISSION_CLEAR_ALL``)."""
+        kind = KIND[mission_type]
+        link = self.link
+        for _attempt in range(MAX_RETRIES + 1):
+            link.mav.mission_clear_all_send(
+                link.target_system, link.target_component, mission_type
+            )
+            msg = link.recv({"MISSION_ACK"}, STEP_TIMEOUT)
+            while msg is not None and msg.mission_type != mission_type:
+                msg = link.recv({"MISSION_ACK"}, STEP_TIMEOUT)
+            if msg is None:
+                if link.deadline.expired():
+                    break
+                continue
+            if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                return
+            raise VehicleRejectedError(
+                f"vehicle refused to clear its {kind} list: {result_name(msg.type)}"
+            )
+        raise LinkTimeoutError(f"link timeout: the vehicle did not confirm clearing its {kind}")
+
+    # ---- shared -------------------------------------------------------------------
+
+    def _ack(self, mission_type: int, result: int) -> None:
+        link = self.link
+        link.mav.mission_ack_send(
+            link.target_system, link.target_component, result, mission_type
+        )
+
+    def _cancel(self, mission_type: int) -> None:
+        self._ack(mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED)
+
+    @staticmethod
+    def _silence(kind: str, last_seq: int | None, count: int, first_index: int) -> str:
+        if last_seq is None:
+            return f"link timeout: the vehicle never requested {kind} items ({count} to send)"
+        return (
+            f"link timeout: the vehicle stopped requesting {kind} items after"
+            f" {_name(kind, last_seq, first_index)} of {count - first_index}"
+        )
+
+    @staticmethod
+    def _nack(kind: str, result: int, last_seq: int | None, count: int, first_index: int) -> str:
+        if last_seq is None:
+            where = f"the {kind} ({count - first_index} items)"
+        else:
+            where = _name(kind, last_seq, first_index)
+        return f"vehicle rejected {where}: {result_name(result)}"
+
+
+def _name(kind: str, seq: int, first_index: int) -> str:
+    """How an error names the item at wire ``seq``: "mission item 3", "home item (seq 0)"."""
+    if seq < first_index:
+        return f"home item (seq {seq})"
+    return f"{kind} item {seq - first_index}"
+
+
+def item_from_message(msg: object) -> MissionItem:
+    """A received ``MISSION_ITEM_INT`` as a :class:`MissionItem`."""
+    return MissionItem(
+        seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current,
+        autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
+        param3=msg.param3, param4=msg.param4, x=msg.x, y=msg.y, z=msg.z,
+        mission_type=msg.mission_type,
+    )

@@ -1,0 +1,199 @@
+"""Upload a :class:`Mission` to a vehicle and prove it arrived; download one back.
+
+``upload_mission`` sends the mission (and fence and rally lists), reads every list
+back and compares it item by item. It returns only after that verification; any
+failure is a :class:`UavplanError` with its exit code. A transfer that times out
+is retried from the start while attempts and the deadline allow.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from ..errors import InputError, LinkTimeoutError, VerificationError
+from ..mission.item import (
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_RALLY,
+    MissionItem,
+)
+from ..mission.model import Mission
+from .deadline import Deadline
+from .protocol import KIND, AckLostError, Progress
+from .url import LinkUrl
+from .verify import verify_items
+from .wire import AUTOPILOTS, from_wire, to_wire
+
+VIAS = ("pymavlink", "mavsdk")
+DEFAULT_TIMEOUT = 30.0  # s, for the whole command
+DEFAULT_ATTEMPTS = 3
+
+
+class Vehicle(Protocol):
+    """What both transports offer (pymavlink ``MissionProtocol``, ``MavsdkMissions``)."""
+
+    autopilot: str
+
+    def upload(self, items: list[MissionItem], mission_type: int, first_index: int = 0,
+               progress: Progress | None = None) -> None: ...
+
+    def download(self, mission_type: int,
+                 progress: Progress | None = None) -> list[MissionItem]: ...
+
+    def close(self) -> None: ...
+
+
+@dataclass
+class UploadReport:
+    """What was verified on the vehicle: item counts per list, attempts, wall time (s)."""
+
+    autopilot: str
+    via: str
+    verified: dict[str, int] = field(default_factory=dict)
+    attempts: int = 1
+    seconds: float = 0.0
+
+    def summary(self) -> str:
+        lists = ", ".join(f"{n} {kind}" for kind, n in self.verified.items())
+        retried = f" after {self.attempts} attempts" if self.attempts > 1 else ""
+        return (
+            f"uploaded and verified {lists} items on a {self.autopilot} vehicle"
+            f" via {self.via}{retried} in {self.seconds:.2f} s"
+        )
+
+
+def open_vehicle(
+    url: LinkUrl, via: str, deadline: Deadline, signing_key: bytes | None = None,
+) -> Vehicle:
+    """Connect and wait for the vehicle's heartbeat."""
+    if via == "mavsdk":
+        if signing_key is not None:
+            raise InputError("--signing-key works with --via pymavlink only")
+        from .mavsdk_upload import MavsdkMissions
+
+        return MavsdkMissions(url, deadline)
+    if via != "pymavlink":
+        raise InputError(f"unknown --via {via!r} (use {', '.join(VIAS)})")
+    from .connection import MavlinkLink
+    from .protocol import MissionProtocol
+
+    link = MavlinkLink(url, deadline, signing_key)
+    try:
+        link.wait_vehicle()
+    except BaseException:
+        link.close()
+        raise
+    return MissionProtocol(link)
+
+
+def upload_mission(
+    mission: Mission, url: LinkUrl, via: str = "pymavlink", timeout: float = DEFAULT_TIMEOUT,
+    fence: bool = True, signing_key: bytes | None = None, autopilot: str | None = None,
+    attempts: int = DEFAULT_ATTEMPTS, progress: Progress | None = None,
+) -> UploadReport:
+    """Upload ``mission`` to the vehicle at ``url`` and verify it by reading it back.
+
+    ``timeout`` (s) bounds the whole call. ``autopilot`` overrides the HEARTBEAT's
+    (``"ardupilot"``, ``"px4"``, ``"generic"``). ``fence=False`` leaves the vehicle's
+    fence alone. Returns only when every list sent reads back equal.
+    """
+    deadline = Deadline(timeout)
+    start = time.monotonic()
+    vehicle = open_vehicle(url, via, deadline, signing_key)
+    try:
+        family = _autopilot(autopilot, vehicle)
+        report = UploadReport(autopilot=family, via=via)
+        lists = [(MAV_MISSION_TYPE_MISSION, mission.items)]
+        if fence and mission.fence:
+            lists.append((MAV_MISSION_TYPE_FENCE, mission.fence))
+        if mission.rally:
+            lists.append((MAV_MISSION_TYPE_RALLY, mission.rally))
+        for mission_type, items in lists:
+            wire = to_wire(items, family, mission_type, mission.home)
+            used = _upload_verified(
+                vehicle, items, wire, mission_type, family, deadline, attempts, progress
+            )
+            report.verified[KIND[mission_type]] = len(items)
+            report.attempts = max(report.attempts, used)
+    finally:
+        vehicle.close()
+    report.seconds = time.monotonic() - start
+    return report
+
+
+def _upload_verified(
+    vehicle: Vehicle, items: list[MissionItem], wire: list[MissionItem], mission_type: int,
+    family: str, deadline: Deadline, attempts: int, progress: Progress | None,
+) -> int:
+    """Upload one list and verify it; return the number of attempts it took."""
+    first_index = len(wire) - len(items)
+    for attempt in range(1, attempts + 1):
+        last = attempt == attempts or deadline.expired()
+        try:
+            vehicle.upload(wire, mission_type, first_index, progress)
+            ack_lost = None
+        except AckLostError as err:
+            ack_lost = err  # the read-back decides whether the vehicle has it
+        except LinkTimeoutError:
+            if last:
+                raise
+            continue
+        read_back = _retry(lambda: vehicle.download(mission_type), attempts, deadline)
+        try:
+            verify_items(items, from_wire(read_back, family, mission_type)[0], KIND[mission_type])
+        except VerificationError:
+            if ack_lost is None:
+                raise  # a completed upload that reads back different: report it
+            if last:
+                raise ack_lost from None
+            continue
+        return attempt
+    raise AssertionError("unreachable: the last attempt returns or raises")
+
+
+def _retry(call: Callable[[], list[MissionItem]], attempts: int,
+           deadline: Deadline) -> list[MissionItem]:
+    for attempt in range(1, attempts + 1):
+        try:
+            return call()
+        except LinkTimeoutError:
+            if attempt == attempts or deadline.expired():
+                raise
+    raise AssertionError("unreachable")
+
+
+def download_mission(
+    url: LinkUrl, via: str = "pymavlink", timeout: float = DEFAULT_TIMEOUT,
+    signing_key: bytes | None = None, autopilot: str | None = None,
+    attempts: int = DEFAULT_ATTEMPTS,
+) -> Mission:
+    """What the vehicle at ``url`` holds: mission (home stripped on ArduPilot), fence, rally."""
+    deadline = Deadline(timeout)
+    vehicle = open_vehicle(url, via, deadline, signing_key)
+    try:
+        family = _autopilot(autopilot, vehicle)
+        lists = {}
+        home = None
+        for mission_type in (MAV_MISSION_TYPE_MISSION, MAV_MISSION_TYPE_FENCE,
+                             MAV_MISSION_TYPE_RALLY):
+            wire = _retry(lambda t=mission_type: vehicle.download(t), attempts, deadline)
+            lists[mission_type], list_home = from_wire(wire, family, mission_type)
+            home = home or list_home
+    finally:
+        vehicle.close()
+    return Mission(
+        items=lists[MAV_MISSION_TYPE_MISSION], home=home,
+        fence=lists[MAV_MISSION_TYPE_FENCE], rally=lists[MAV_MISSION_TYPE_RALLY],
+        firmware=family,
+    )
+
+
+def _autopilot(override: str | None, vehicle: Vehicle) -> str:
+    if override is None:
+        return vehicle.autopilot
+    if override not in AUTOPILOTS:
+        raise InputError(f"unknown autopilot {override!r} (use {', '.join(AUTOPILOTS)})")
+    return override
