@@ -24,6 +24,7 @@ the penalty in metres and independent of M. The bounds term counts samples.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -43,57 +44,79 @@ class SwarmCost:
 
     def __call__(self, paths: np.ndarray) -> np.ndarray:
         """Cost (P,), metres, of ``paths`` (P, M, 3) of local ENU samples."""
-        steps = np.diff(paths, axis=1)  # (P, M - 1, 3)
-        step_lengths = np.sqrt(np.einsum("pjk,pjk->pj", steps, steps))
-        return step_lengths.sum(axis=1) + self.scale * self._violation(paths, steps, step_lengths)
+        xyz, steps, lengths = _flat_steps(paths)
+        violation = self._violation(paths.shape, xyz, steps, lengths)
+        return lengths.sum(axis=1) + self.scale * violation
 
     def violation(self, paths: np.ndarray) -> np.ndarray:
         """Unitless violation (P,): summed NFZ depth ratios plus out-of-bounds ratios."""
-        steps = np.diff(paths, axis=1)
-        return self._violation(paths, steps, np.sqrt(np.einsum("pjk,pjk->pj", steps, steps)))
+        return self._violation(paths.shape, *_flat_steps(paths))
 
-    def _violation(self, paths, steps, step_lengths) -> np.ndarray:
-        n_paths = paths.shape[0]
+    def _violation(self, shape, xyz, steps, lengths) -> np.ndarray:
+        n_paths, n_samples, _ = shape
         total = np.zeros(n_paths)
         if len(self.radii):
-            starts = paths[:, :-1].reshape(-1, 3)
-            depth, segment = self._zone_depths(starts, steps.reshape(-1, 3), step_lengths.ravel())
-            per_path = steps.shape[1]
-            total += np.bincount(segment // per_path, weights=depth, minlength=n_paths)
-        extent = np.maximum(self.bounds_max - self.bounds_min, 1.0)
-        outside = np.maximum(self.bounds_min - paths, 0.0)
-        outside += np.maximum(paths - self.bounds_max, 0.0)
-        total += (outside / extent).reshape(n_paths, -1).sum(axis=1)
+            depth, segment = self._zone_depths(xyz, steps, lengths.ravel(), n_samples)
+            total += np.bincount(segment // n_samples, weights=depth, minlength=n_paths)
+        extent = np.maximum(self.bounds_max - self.bounds_min, 1.0)[:, None]
+        outside = np.maximum(self.bounds_min[:, None] - xyz, 0.0)
+        outside += np.maximum(xyz - self.bounds_max[:, None], 0.0)
+        outside /= extent
+        total += outside.sum(axis=0).reshape(n_paths, n_samples).sum(axis=1)
         return total
 
-    def _zone_depths(self, a, d, lengths) -> tuple[np.ndarray, np.ndarray]:
-        """Depths max(0, 1 - d_ij / R_i) > 0 and their segment indices j, for segments a -> a + d.
+    def _zone_depths(self, xyz, steps, lengths, n_samples) -> tuple[np.ndarray, np.ndarray]:
+        """Depths max(0, 1 - d_ij / R_i) and flat segment indices j of the pairs that can touch.
 
-        Exact, but only for the pairs that can touch: a zone is skipped for a
-        segment when the segment's midpoint is farther than R_i + half its length
-        from the centre, tested for all pairs with one matrix product.
+        Segment j runs from ``xyz[:, j]`` by ``steps[:, j]``. Exact, but only for
+        the pairs that can touch: a zone is skipped for a segment when the
+        segment's midpoint is farther than R_i + half its length from the
+        centre, tested for all pairs with one matrix product.
         """
-        half = 0.5 * lengths + _PRUNE_SLACK
-        mid = a + 0.5 * d
-        # [m, 1, |m|^2 - h^2, h] . [-2c, |c|^2 - R^2, 1, -2R] = |m - c|^2 - (R + h)^2
-        rows = np.empty((len(a), 6))
-        rows[:, :3] = mid
-        rows[:, 3] = 1.0
-        rows[:, 4] = np.einsum("ij,ij->i", mid, mid) - half * half
-        rows[:, 5] = half
-        cols = np.empty((6, len(self.radii)))
-        cols[:3] = -2.0 * self.centers.T
-        cols[3] = np.einsum("ij,ij->i", self.centers, self.centers) - self.radii**2
-        cols[4] = 1.0
-        cols[5] = -2.0 * self.radii
-        segment, zone = np.nonzero(rows @ cols < 0.0)
-        to_center = self.centers[zone] - a[segment]
-        dj = d[segment]
-        dd = np.maximum(np.einsum("ij,ij->i", dj, dj), 1e-300)
-        t = np.clip(np.einsum("ij,ij->i", to_center, dj) / dd, 0.0, 1.0)
-        gap = to_center - t[:, None] * dj
-        dist = np.sqrt(np.einsum("ij,ij->i", gap, gap))
+        half = 0.5 * lengths[:-1] + _PRUNE_SLACK
+        mid = xyz[:, :-1] + 0.5 * steps
+        # [-2c, |c|^2 - R^2, 1, -2R] . [m, 1, |m|^2 - h^2, h] = |m - c|^2 - (R + h)^2
+        rows = np.empty((6, mid.shape[1]))
+        rows[:3] = mid
+        rows[3] = 1.0
+        rows[4] = np.einsum("kn,kn->n", mid, mid) - half * half
+        rows[5] = half
+        zone, segment = np.divmod(np.flatnonzero(self._zone_rows @ rows < 0.0), mid.shape[1])
+        real = segment % n_samples != n_samples - 1  # drop the steps from one path to the next
+        zone, segment = zone[real], segment[real]
+        d = steps[:, segment]
+        to_center = self.centers.T[:, zone] - xyz[:, segment]
+        dd = np.maximum(lengths[segment] ** 2, 1e-300)
+        t = np.clip(np.einsum("kn,kn->n", to_center, d) / dd, 0.0, 1.0)
+        to_center -= t * d
+        dist = np.sqrt(np.einsum("kn,kn->n", to_center, to_center))
         return np.maximum(0.0, 1.0 - dist / self.radii[zone]), segment
+
+    @cached_property
+    def _zone_rows(self) -> np.ndarray:
+        """(n, 6) zone factors of the pruning product in :meth:`_zone_depths`."""
+        rows = np.empty((len(self.radii), 6))
+        rows[:, :3] = -2.0 * self.centers
+        rows[:, 3] = np.einsum("ij,ij->i", self.centers, self.centers) - self.radii**2
+        rows[:, 4] = 1.0
+        rows[:, 5] = -2.0 * self.radii
+        return rows
+
+
+def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples (3, P*M) axis-major, steps (3, P*M - 1) and step lengths (P, M), metres.
+
+    Step j goes from sample j to j + 1; the step leaving a path's last sample
+    leads into the next path and has its length set to 0.
+    """
+    n_paths, n_samples, _ = paths.shape
+    xyz = np.ascontiguousarray(paths.transpose(2, 0, 1)).reshape(3, -1)
+    steps = xyz[:, 1:] - xyz[:, :-1]
+    lengths = np.empty(n_paths * n_samples)
+    lengths[:-1] = np.sqrt(np.einsum("kn,kn->n", steps, steps))
+    lengths = lengths.reshape(n_paths, n_samples)
+    lengths[:, -1] = 0.0
+    return xyz, steps, lengths
 
 
 def path_lengths(paths: np.ndarray) -> np.ndarray:
