@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .check import check_command
 from .plan import plan_command
 
 
@@ -20,3 +21,4 @@ def main() -> None:
 
 
 main.add_command(plan_command)
+main.add_command(check_command)

@@ -9,11 +9,15 @@ import click
 
 from ..errors import InputError, NoFeasiblePathError
 from ..fileio import write_atomic
+from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
+from ..mission.export import export_mission
+from ..mission.formats import WRITABLE_SUFFIXES, write_mission
 from ..planner import PlanResult, plan
 from ..scenario import ALGORITHMS, load_scenario
 from .common import progress_bar, report_errors
 
-OUTPUT_SUFFIXES = (".json",)
+OUTPUT_SUFFIXES = (".json", *WRITABLE_SUFFIXES)
+_POSITIVE = click.FloatRange(min=0.0, min_open=True)
 
 
 @click.command("plan")
@@ -26,27 +30,50 @@ OUTPUT_SUFFIXES = (".json",)
 @click.option("--samples", type=click.IntRange(min=8), help="Path samples M in the swarm [auto].")
 @click.option(
     "-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
-    help="Write the result; the format follows the extension (.json).",
+    help="Write the result; the format follows the extension: .json (path),"
+    " .plan (QGroundControl), .waypoints (Mission Planner), .geojson (map).",
 )
+@click.option("--end", type=click.Choice(END_ACTIONS), default="rtl", show_default=True,
+              help="Mission end action after the goal.")
+@click.option("--speed", type=_POSITIVE, help="Ground speed m/s set after takeoff [vehicle's].")
+@click.option("--acceptance-radius", type=_POSITIVE, default=1.0, show_default=True,
+              help="Waypoint acceptance radius, m.")
+@click.option("--tolerance", type=_POSITIVE, default=1.0, show_default=True,
+              help="Largest distance, m, of a straight leg from the smoothed path.")
+@click.option("--max-items", type=click.IntRange(min=2), default=700, show_default=True,
+              help="Most mission items to write (16 KB ArduPilot boards hold ~724).")
+@click.option("--geofence", is_flag=True,
+              help="Add NFZs no leg flies over or under as exclusion circles (.plan only).")
+@click.option("--firmware", type=click.Choice(FIRMWARES), default="ardupilot",
+              show_default=True, help="Autopilot the mission is for.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @report_errors
-def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output, quiet):
+def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
+                 end, speed, acceptance_radius, tolerance, max_items, geofence, firmware, quiet):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
+    A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
+    that stay within --tolerance of the path, and the --end action; every leg
+    is checked against every NFZ and the bounds before anything is written.
+
     Exits 0 with a feasible path, 2 on bad input, 3 when no feasible path was
-    found (no file is written then).
+    found, 4 when a flown leg would be unsafe (no file is written then).
 
     \b
     Examples:
       uavplan plan missions/irchel-park.json
       uavplan plan missions/irchel-park.json -a npso --seed 1 -o path.json
       uavplan plan scene.json -a wpso --particles 200 --iterations 150 -q -o out.json
+      uavplan plan missions/irchel-park.json --firmware px4 --geofence -o irchel.plan
     """
-    if output is not None and output.suffix.lower() not in OUTPUT_SUFFIXES:
+    suffix = output.suffix.lower() if output is not None else None
+    if output is not None and suffix not in OUTPUT_SUFFIXES:
         raise InputError(
             f"{output}: unknown output format {output.suffix or '(none)'!r}"
             f" (use {', '.join(OUTPUT_SUFFIXES)})"
         )
+    if geofence and suffix != ".plan":
+        raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
     loaded = load_scenario(scenario)
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:
@@ -63,10 +90,23 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             f" {result.scenario.clearance:g} m required; try more --particles/--iterations"
             " or another --seed"
         )
-    if output is not None:
+    if suffix == ".json":
         write_atomic(output, json.dumps(result.to_dict(), indent=1) + "\n")
         if not quiet:
             click.echo(f"wrote {output}", err=True)
+    elif output is not None:
+        settings = ExportSettings(end=end, speed=speed, acceptance_radius=acceptance_radius,
+                                  tolerance=tolerance, max_items=max_items, firmware=firmware)
+        exported = export_mission(result.path, result.scenario, settings, geofence)
+        write_mission(output, exported.mission, result.scenario)
+        if not quiet:
+            for line in exported.warnings():
+                click.echo(f"uavplan: warning: {line}", err=True)
+            fence = f" and {len(exported.mission.fence)} fence items" if geofence else ""
+            click.echo(
+                f"wrote {output}: {len(exported.mission.items)} mission items{fence},"
+                f" legs clear every NFZ by >= {exported.report.min_clearance:.2f} m", err=True,
+            )
 
 
 def summary(result: PlanResult) -> str:

@@ -124,8 +124,8 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         label = f"seq {item.seq}"
         cmd = item.command
         if cmd == MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            notes.append(f"{label}: return to launch is flown at the autopilot's return"
-                         " altitude, not checked")
+            notes.append(f"{label}: return to launch flies straight home at the autopilot's"
+                         " return altitude (RTL_ALT / RTL_RETURN_ALT): that leg is not checked")
             break
         if cmd == MAV_CMD_DO_JUMP:
             unverified.append(f"{label}: DO_JUMP repeats legs that are not checked")

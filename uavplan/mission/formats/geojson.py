@@ -1,0 +1,70 @@
+"""GeoJSON (RFC 7946) for web maps: the flown route and the NFZ footprints.
+
+A FeatureCollection of
+
+* one ``LineString``: the legs as flown (home, climb, waypoints, ...), with the
+  altitude of every vertex in metres above home in its properties;
+* one ``Point`` per route vertex (label, altitude above home);
+* one ``Polygon`` per NFZ: the sphere's horizontal footprint (a circle of its
+  radius, ``CIRCLE_VERTICES`` vertices, counter-clockwise), with its bottom, centre
+  and top in metres above the scenario origin's height.
+
+Positions are [longitude, latitude] in WGS84 degrees, rounded to 1e-7.
+Export only: there is no reader.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ...geodesy import local2geodetic
+from ...scenario import Scenario
+from ..model import Mission
+from ..safety import flown_route
+
+CIRCLE_VERTICES = 72
+_DIGITS = 7
+
+
+def dumps(mission: Mission, scenario: Scenario) -> str:
+    """GeoJSON text of ``mission``'s flown route and ``scenario``'s NFZ footprints."""
+    route = flown_route(mission, scenario)
+    geo = local2geodetic(route.points, scenario.origin)
+    relative = np.round(geo[:, 2] - mission.home.alt, 3)
+    positions = [_position(lat, lon) for lat, lon, _ in geo]
+    features = [_feature(
+        {"type": "LineString", "coordinates": positions},
+        kind="route", name=scenario.name, length_m=round(route.length, 3),
+        home_altitude_m_amsl=mission.home.alt, labels=route.labels,
+        altitude_m_above_home=relative.tolist(),
+    )]
+    features += [
+        _feature({"type": "Point", "coordinates": position}, kind="vertex", label=label,
+                 altitude_m_above_home=float(alt))
+        for position, label, alt in zip(positions, route.labels, relative, strict=True)
+    ]
+    angles = np.linspace(0.0, 2.0 * np.pi, CIRCLE_VERTICES, endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)])
+    for i, (center, radius) in enumerate(
+        zip(scenario.nfz_centers, scenario.nfz_radii, strict=True)
+    ):
+        outline = local2geodetic(center + radius * ring, scenario.origin)
+        coordinates = [_position(lat, lon) for lat, lon, _ in outline]
+        features.append(_feature(
+            {"type": "Polygon", "coordinates": [coordinates + coordinates[:1]]},
+            kind="nfz", nfz=i, radius_m=float(radius), clearance_m=scenario.clearance,
+            bottom_m_above_origin=float(center[2] - radius),
+            center_m_above_origin=float(center[2]),
+            top_m_above_origin=float(center[2] + radius),
+        ))
+    return json.dumps({"type": "FeatureCollection", "features": features}, indent=1) + "\n"
+
+
+def _position(lat: float, lon: float) -> list[float]:
+    return [round(float(lon), _DIGITS), round(float(lat), _DIGITS)]
+
+
+def _feature(geometry: dict, **properties: object) -> dict:
+    return {"type": "Feature", "geometry": geometry, "properties": properties}

@@ -1,0 +1,283 @@
+"""QGroundControl ``.plan`` files (JSON, fileType "Plan", version 1; mission version 2).
+
+Written as QGroundControl writes them: keys sorted, 4-space indent, frames in
+their float form (``MAV_FRAME_GLOBAL_RELATIVE_ALT`` = 3; the model's ``_INT``
+frames mean the same), ``params`` = [param1..param4, lat, lon, alt] with NaN
+as ``null``, ``doJumpId`` = seq + 1, and ``Altitude``/``AltitudeMode``/
+``AMSLAltAboveTerrain`` on items with a global position. ``plannedHomePosition``
+is [lat, lon, alt m AMSL]. Fence circles and polygons and rally points map to
+``Mission.fence`` / ``Mission.rally`` items. Only ``SimpleItem`` mission items
+are read; complex items (surveys, corridors) are refused.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from ..item import (
+    MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    MAV_CMD_NAV_RALLY_POINT,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_RALLY,
+    MissionItem,
+    deg_to_e7,
+)
+from ..model import Home, Mission
+from .common import (
+    FIRMWARE_TYPES,
+    VEHICLE_TYPES,
+    MissionFileError,
+    file_frame,
+    firmware_name,
+    model_frame,
+    vehicle_name,
+)
+
+# QGroundControl's AltitudeMode for a file frame
+_ALTITUDE_MODE = {MAV_FRAME_GLOBAL_RELATIVE_ALT: 1, MAV_FRAME_GLOBAL: 2,
+                  MAV_FRAME_GLOBAL_TERRAIN_ALT: 4}
+
+
+def dumps(mission: Mission) -> str:
+    """The ``.plan`` text of ``mission`` (which must have a home)."""
+    if mission.home is None:
+        raise MissionFileError("a .plan needs a planned home position; the mission has none")
+    plan = {
+        "fileType": "Plan",
+        "groundStation": "QGroundControl",
+        "version": 1,
+        "geoFence": {**_fence_json(mission.fence), "version": 2},
+        "rallyPoints": {
+            "points": [[item.lat, item.lon, item.z] for item in mission.rally],
+            "version": 2,
+        },
+        "mission": {
+            "cruiseSpeed": mission.cruise_speed,
+            "firmwareType": FIRMWARE_TYPES.get(mission.firmware, 0),
+            "globalPlanAltitudeMode": 1,
+            "hoverSpeed": mission.hover_speed,
+            "items": [_item_json(item) for item in mission.items],
+            "plannedHomePosition": [mission.home.lat, mission.home.lon, mission.home.alt],
+            "vehicleType": VEHICLE_TYPES.get(mission.vehicle, 0),
+            "version": 2,
+        },
+    }
+    return json.dumps(plan, indent=4, sort_keys=True, allow_nan=False) + "\n"
+
+
+def loads(text: str, source: str) -> Mission:
+    """Parse ``.plan`` text; faults raise :class:`MissionFileError` naming ``source`` and key."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise MissionFileError(
+            f"{source}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})"
+        ) from None
+    r = _Reader(source)
+    r.obj(data, "")
+    if data.get("fileType") != "Plan":
+        r.fail("fileType", f"expected \"Plan\", got {data.get('fileType')!r}")
+    mission = r.obj(r.key(data, "mission", ""), "mission")
+    home = r.numbers(r.key(mission, "plannedHomePosition", "mission"),
+                     "mission.plannedHomePosition", 3)
+    raw_items = r.key(mission, "items", "mission")
+    if not isinstance(raw_items, list):
+        r.fail("mission.items", "expected a list")
+    items = [r.item(raw, f"mission.items[{i}]", i) for i, raw in enumerate(raw_items)]
+    fence_data = r.obj(data.get("geoFence", {}), "geoFence")
+    rally_data = r.obj(data.get("rallyPoints", {}), "rallyPoints")
+    return Mission(
+        items=items,
+        home=Home(lat=home[0], lon=home[1], alt=home[2]),
+        fence=r.fence(fence_data),
+        rally=r.rally(rally_data),
+        firmware=firmware_name(r.integer(mission.get("firmwareType", 0),
+                                         "mission.firmwareType")),
+        vehicle=vehicle_name(r.integer(mission.get("vehicleType", 0), "mission.vehicleType")),
+        cruise_speed=r.number(mission.get("cruiseSpeed", Mission.cruise_speed),
+                              "mission.cruiseSpeed"),
+        hover_speed=r.number(mission.get("hoverSpeed", Mission.hover_speed),
+                             "mission.hoverSpeed"),
+    )
+
+
+def _item_json(item: MissionItem) -> dict[str, Any]:
+    frame = file_frame(item.frame)
+    params = [item.param1, item.param2, item.param3, item.param4, item.lat, item.lon, item.z]
+    saved: dict[str, Any] = {
+        "autoContinue": bool(item.autocontinue),
+        "command": item.command,
+        "doJumpId": item.seq + 1,
+        "frame": frame,
+        "params": [None if math.isnan(p) else p for p in params],
+        "type": "SimpleItem",
+    }
+    if frame in _ALTITUDE_MODE:
+        saved.update({"AMSLAltAboveTerrain": None, "Altitude": item.z,
+                      "AltitudeMode": _ALTITUDE_MODE[frame]})
+    return saved
+
+
+def _fence_json(fence: list[MissionItem]) -> dict[str, list]:
+    circles, polygons = [], []
+    k = 0
+    while k < len(fence):
+        item = fence[k]
+        if item.command in (MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION):
+            circles.append({
+                "circle": {"center": [item.lat, item.lon], "radius": item.param1},
+                "inclusion": item.command == MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+                "version": 1,
+            })
+            k += 1
+        elif item.command in (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                              MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION):
+            vertices = fence[k : k + max(1, int(item.param1))]
+            polygons.append({
+                "inclusion": item.command == MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                "polygon": [[v.lat, v.lon] for v in vertices],
+                "version": 1,
+            })
+            k += len(vertices)
+        else:
+            raise MissionFileError(f"fence seq {item.seq}: command {item.command} has no"
+                                   " .plan form (circles and polygons only)")
+    return {"circles": circles, "polygons": polygons}
+
+
+class _Reader:
+    """Typed access to decoded JSON; faults name the file and the key path."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, message: str) -> None:
+        prefix = f"{self.source}: {where}: " if where else f"{self.source}: "
+        raise MissionFileError(prefix + message)
+
+    def obj(self, value: Any, where: str) -> dict:
+        if not isinstance(value, dict):
+            self.fail(where, f"expected an object, got {_kind(value)}")
+        return value
+
+    def key(self, data: dict, key: str, where: str) -> Any:
+        if key not in data:
+            self.fail(f"{where}.{key}" if where else key, "missing required key")
+        return data[key]
+
+    def number(self, value: Any, where: str, nullable: bool = False) -> float:
+        if value is None and nullable:
+            return math.nan
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(where, f"expected a number, got {_kind(value)}")
+        return float(value)
+
+    def integer(self, value: Any, where: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(where, f"expected an integer, got {_kind(value)}")
+        return value
+
+    def numbers(self, value: Any, where: str, count: int, nullable: bool = False) -> list[float]:
+        if not isinstance(value, list) or len(value) != count:
+            got = f"a list of {len(value)}" if isinstance(value, list) else _kind(value)
+            self.fail(where, f"expected a list of {count} numbers, got {got}")
+        return [self.number(v, f"{where}[{i}]", nullable) for i, v in enumerate(value)]
+
+    def item(self, raw: Any, where: str, seq: int) -> MissionItem:
+        raw = self.obj(raw, where)
+        kind = self.key(raw, "type", where)
+        if kind != "SimpleItem":
+            self.fail(f"{where}.type", f"{kind!r} items are not supported (SimpleItem only)")
+        params = self.numbers(self.key(raw, "params", where), f"{where}.params", 7, True)
+        auto = self.key(raw, "autoContinue", where)
+        if not isinstance(auto, bool):
+            self.fail(f"{where}.autoContinue", f"expected true or false, got {_kind(auto)}")
+        lat, lon = self.coordinate(params[4:6], f"{where}.params")
+        return MissionItem(
+            seq=seq,
+            frame=model_frame(self.integer(self.key(raw, "frame", where), f"{where}.frame")),
+            command=self.integer(self.key(raw, "command", where), f"{where}.command"),
+            current=int(seq == 0),
+            autocontinue=int(auto),
+            param1=params[0], param2=params[1], param3=params[2], param4=params[3],
+            x=lat, y=lon, z=0.0 if math.isnan(params[6]) else params[6],
+        )
+
+    def coordinate(self, latlon: list[float], where: str) -> tuple[int, int]:
+        lat, lon = (0.0 if math.isnan(v) else v for v in latlon)
+        if not -90.0 <= lat <= 90.0:
+            self.fail(where, f"latitude {lat} is outside [-90, 90] degrees")
+        if not -180.0 <= lon <= 180.0:
+            self.fail(where, f"longitude {lon} is outside [-180, 180] degrees")
+        return deg_to_e7(lat), deg_to_e7(lon)
+
+    def fence(self, data: dict) -> list[MissionItem]:
+        fields: list[dict] = []
+        for i, raw in enumerate(self.list(data, "circles", "geoFence")):
+            where = f"geoFence.circles[{i}]"
+            circle = self.obj(self.key(self.obj(raw, where), "circle", where), f"{where}.circle")
+            center = self.numbers(self.key(circle, "center", f"{where}.circle"),
+                                  f"{where}.circle.center", 2)
+            inclusion = self.flag(raw, where)
+            x, y = self.coordinate(center, f"{where}.circle.center")
+            radius = self.number(self.key(circle, "radius", f"{where}.circle"),
+                                 f"{where}.circle.radius")
+            command = (MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if inclusion
+                       else MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)
+            fields.append(dict(command=command, param1=radius, x=x, y=y))
+        for i, raw in enumerate(self.list(data, "polygons", "geoFence")):
+            where = f"geoFence.polygons[{i}]"
+            vertices = self.key(self.obj(raw, where), "polygon", where)
+            if not isinstance(vertices, list) or len(vertices) < 3:
+                self.fail(f"{where}.polygon", "expected a list of at least 3 [lat, lon]")
+            command = (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if self.flag(raw, where)
+                       else MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+            for j, vertex in enumerate(vertices):
+                x, y = self.coordinate(self.numbers(vertex, f"{where}.polygon[{j}]", 2),
+                                       f"{where}.polygon[{j}]")
+                fields.append(dict(command=command, param1=float(len(vertices)), x=x, y=y))
+        return [
+            MissionItem(seq=seq, frame=MAV_FRAME_GLOBAL, current=int(seq == 0), autocontinue=0,
+                        mission_type=MAV_MISSION_TYPE_FENCE, **f)
+            for seq, f in enumerate(fields)
+        ]
+
+    def rally(self, data: dict) -> list[MissionItem]:
+        items = []
+        for i, raw in enumerate(self.list(data, "points", "rallyPoints")):
+            lat, lon, alt = self.numbers(raw, f"rallyPoints.points[{i}]", 3)
+            x, y = self.coordinate([lat, lon], f"rallyPoints.points[{i}]")
+            items.append(MissionItem(
+                seq=i, frame=MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=MAV_CMD_NAV_RALLY_POINT,
+                current=int(i == 0), autocontinue=0, x=x, y=y, z=alt,
+                mission_type=MAV_MISSION_TYPE_RALLY,
+            ))
+        return items
+
+    def list(self, data: dict, key: str, where: str) -> list:
+        value = data.get(key, [])
+        if not isinstance(value, list):
+            self.fail(f"{where}.{key}", f"expected a list, got {_kind(value)}")
+        return value
+
+    def flag(self, raw: dict, where: str) -> bool:
+        value = self.key(raw, "inclusion", where)
+        if not isinstance(value, bool):
+            self.fail(f"{where}.inclusion", f"expected true or false, got {_kind(value)}")
+        return value
+
+
+def _kind(value: Any) -> str:
+    names = {dict: "an object", list: "a list", str: "a string", bool: "a boolean"}
+    if value is None:
+        return "null"
+    return names.get(type(value), f"{type(value).__name__} {value!r}")
