@@ -87,11 +87,14 @@ class DynamicNeighbourhood:
             return pbest[np.argmin(pbest_cost)][None, :], n
         if k == 1:
             return pbest, 1
-        sq = (x**2).sum(axis=1)
-        d2 = sq[:, None] - 2.0 * x @ x.T + sq[None, :]
-        np.fill_diagonal(d2, -1.0)  # self first, whatever the rounding
-        members = np.argpartition(d2, k - 1, axis=1)[:, :k]  # (n, k)
-        best = members[np.arange(n), np.argmin(pbest_cost[members], axis=1)]
+        # Columns in order of rising personal-best cost: a particle's neighbourhood
+        # best is its first column within its k-th smallest distance.
+        order = np.argsort(pbest_cost, kind="stable")
+        y = x[order]
+        d2 = (y**2).sum(axis=1)[None, :] - 2.0 * x @ y.T  # + |x_i|^2 does not change ranks
+        d2[order, np.arange(n)] = -np.inf  # self first, whatever the rounding
+        kth = np.partition(d2, k - 1, axis=1)[:, k - 1 : k]
+        best = order[np.argmax(d2 <= kth, axis=1)]
         return pbest[best], k
 
 
