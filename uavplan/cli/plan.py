@@ -13,6 +13,7 @@ from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
 from ..planner import PlanResult, plan
+from ..plot import pyplot, save_plan_figure
 from ..scenario import ALGORITHMS, load_scenario
 from .common import progress_bar, report_errors
 
@@ -46,10 +47,13 @@ _POSITIVE = click.FloatRange(min=0.0, min_open=True)
               help="Add NFZs no leg flies over or under as exclusion circles (.plan only).")
 @click.option("--firmware", type=click.Choice(FIRMWARES), default="ardupilot",
               show_default=True, help="Autopilot the mission is for.")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path),
+              help="Also draw the plan (top view, altitude profile) to a PNG.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @report_errors
 def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
-                 end, speed, acceptance_radius, tolerance, max_items, geofence, firmware, quiet):
+                 end, speed, acceptance_radius, tolerance, max_items, geofence, firmware, plot,
+                 quiet):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
     A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
@@ -65,6 +69,7 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
       uavplan plan missions/irchel-park.json -a npso --seed 1 -o path.json
       uavplan plan scene.json -a wpso --particles 200 --iterations 150 -q -o out.json
       uavplan plan missions/irchel-park.json --firmware px4 --geofence -o irchel.plan
+      uavplan plan missions/irchel-park.json --plot irchel.png
     """
     suffix = output.suffix.lower() if output is not None else None
     if output is not None and suffix not in OUTPUT_SUFFIXES:
@@ -74,6 +79,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         )
     if geofence and suffix != ".plan":
         raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
+    if plot is not None:
+        pyplot()  # fail on a missing extra before spending time planning
     loaded = load_scenario(scenario)
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:
@@ -90,6 +97,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             f" {result.scenario.clearance:g} m required; try more --particles/--iterations"
             " or another --seed"
         )
+    if plot is not None:
+        save_plan_figure(result, plot)
     if suffix == ".json":
         write_atomic(output, json.dumps(result.to_dict(), indent=1) + "\n")
         if not quiet:
