@@ -1,0 +1,277 @@
+"""Mission files: read back by MAVSDK's and pymavlink's own readers, round trips, bad files."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import astuple
+
+import numpy as np
+import pytest
+from conftest import scene
+from geographiclib.geodesic import Geodesic
+from mavsdk.component_type import ComponentType
+from mavsdk.mavsdk import Configuration, Mavsdk
+from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
+from pymavlink import mavwp
+from pymavlink.dialects.v20 import common as mavlink
+
+from uavplan import parse_scenario, plan
+from uavplan.mission import Mission, MissionItem
+from uavplan.mission.build import ExportSettings
+from uavplan.mission.export import export_mission
+from uavplan.mission.formats import MissionFileError, qgc_plan, read_mission, write_mission
+from uavplan.mission.item import deg_to_e7
+from uavplan.mission.model import Home
+
+# Files store the float-coordinate frames; MISSION_ITEM_INT uses the _INT ones.
+INT_FRAME = {mavlink.MAV_FRAME_GLOBAL: mavlink.MAV_FRAME_GLOBAL_INT,
+             mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT: mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT}
+AUTOPILOT = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
+SCENE = parse_scenario(scene(nfz=[
+    {"center": [50, 50, 15], "radius": 12},
+    {"center": [30, 70, 20], "radius": 8},
+    {"center": [75, 40, 5], "radius": 6},
+    {"center": [50, 50, 45], "radius": 6},  # above the first: overflown, so never a fence
+]))
+
+
+@pytest.fixture(scope="module")
+def planned():
+    result = plan(SCENE)
+    assert result.feasible
+    return result
+
+
+def _export(planned, **settings):
+    geofence = settings.pop("geofence", False)
+    return export_mission(planned.path, SCENE, ExportSettings(**settings), geofence).mission
+
+
+@pytest.fixture(scope="module")
+def importers():
+    """MAVSDK MissionRaw plugins bound to a raw-connection 'vehicle' of each firmware."""
+    sdks, plugins = [], {}
+    for firmware, autopilot in AUTOPILOT.items():
+        sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        sdk.add_any_connection("raw://")
+        encoder = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        heartbeat = encoder.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0,
+                                             mavlink.MAV_STATE_STANDBY)
+        sdk.pass_received_raw_bytes(heartbeat.pack(encoder))
+        system = sdk.first_autopilot(5.0)
+        assert system is not None
+        plugins[firmware] = MissionRaw(system)
+        sdks.append(sdk)
+    yield plugins
+    for sdk in sdks:
+        sdk.destroy()
+
+
+def _f32(value: float) -> float:
+    return float(np.float32(value))
+
+
+def _same_float(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def _assert_same(ours: MissionItem, theirs, seq: int, float32: bool, file_frames: bool = True):
+    """Every MISSION_ITEM_INT field equal; floats at float32 when the reader stores float32.
+
+    With ``file_frames`` the reader reports the file's float frames (mission items);
+    fence items are MAV_FRAME_GLOBAL on both sides.
+    """
+    cast = _f32 if float32 else float
+    assert theirs.seq == seq
+    if file_frames:  # files hold QGroundControl's float frames, never the _INT ones
+        assert theirs.frame not in INT_FRAME.values()
+    frame = INT_FRAME.get(theirs.frame, theirs.frame) if file_frames else theirs.frame
+    assert frame == ours.frame
+    mission_type = getattr(theirs, "mission_type", 0)  # pymavlink's MAVLink 1 items: MISSION
+    assert (theirs.command, theirs.current, theirs.autocontinue, mission_type) == (
+        ours.command, ours.current, ours.autocontinue, ours.mission_type)
+    theirs_params = (theirs.param1, theirs.param2, theirs.param3, theirs.param4)
+    for a, b in zip(ours.params, theirs_params, strict=True):
+        assert _same_float(cast(a), b)
+    x, y = (theirs.x, theirs.y) if float32 else (deg_to_e7(theirs.x), deg_to_e7(theirs.y))
+    assert (x, y) == (ours.x, ours.y)
+    assert cast(ours.z) == theirs.z
+
+
+@pytest.mark.parametrize("firmware", ["ardupilot", "px4"])
+@pytest.mark.parametrize("end", ["rtl", "land", "loiter", "none"])
+def test_mavsdk_imports_exactly_our_plan(planned, importers, tmp_path, firmware, end):
+    mission = _export(planned, firmware=firmware, end=end, speed=4.5, geofence=True)
+    assert mission.fence, "the scene has zones no leg flies over"
+    path = tmp_path / "m.plan"
+    write_mission(path, mission, SCENE)
+    imported = importers[firmware].import_qgroundcontrol_mission(str(path))
+    theirs = imported.mission_items
+    if firmware == "ardupilot":  # MAVSDK puts ArduPilot's home at seq 0
+        home, theirs = theirs[0], theirs[1:]
+        assert (home.x, home.y) == (deg_to_e7(mission.home.lat), deg_to_e7(mission.home.lon))
+        assert home.z == _f32(mission.home.alt)
+    assert len(theirs) == len(mission.items)
+    offset = 1 if firmware == "ardupilot" else 0
+    for ours, item in zip(mission.items, theirs, strict=True):
+        _assert_same(ours, item, ours.seq + offset, float32=True)
+    assert len(imported.geofence_items) == len(mission.fence)
+    for ours, item in zip(mission.fence, imported.geofence_items, strict=True):
+        _assert_same(ours, item, ours.seq, float32=True, file_frames=False)
+
+
+@pytest.mark.parametrize("firmware", ["ardupilot", "px4"])
+def test_pymavlink_loads_exactly_our_waypoints(planned, tmp_path, firmware):
+    mission = _export(planned, firmware=firmware, speed=3.0)
+    path = tmp_path / "m.waypoints"
+    write_mission(path, mission, SCENE)
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(path)) == len(mission.items) + 1
+    home, *theirs = loader.wpoints
+    assert (home.seq, home.current, home.frame, home.command) == (0, 1, 0, 16)
+    assert (deg_to_e7(home.x), deg_to_e7(home.y), home.z) == (
+        deg_to_e7(mission.home.lat), deg_to_e7(mission.home.lon), mission.home.alt)
+    for ours, item in zip(mission.items, theirs, strict=True):
+        _assert_same(ours, item, ours.seq + 1, float32=False)
+
+
+def _key(mission: Mission):
+    """Everything a mission holds, NaN made comparable."""
+    def clean(item):
+        return tuple("nan" if isinstance(v, float) and math.isnan(v) else v
+                     for v in astuple(item))
+    return ([clean(i) for i in mission.items], mission.home, [clean(i) for i in mission.fence],
+            [clean(i) for i in mission.rally], mission.firmware, mission.vehicle,
+            mission.cruise_speed, mission.hover_speed)
+
+
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+@pytest.mark.parametrize("firmware", ["ardupilot", "px4"])
+def test_write_read_write_is_byte_identical(planned, tmp_path, suffix, firmware):
+    mission = _export(planned, firmware=firmware, end="land", speed=6.0,
+                      geofence=suffix == ".plan")
+    first, second = tmp_path / f"a{suffix}", tmp_path / f"b{suffix}"
+    write_mission(first, mission, SCENE)
+    back = read_mission(first)
+    write_mission(second, back, SCENE)
+    assert first.read_bytes() == second.read_bytes()
+    if suffix == ".plan":  # the plan holds everything the model does
+        assert _key(back) == _key(mission)
+    else:
+        assert _key(back)[:2] == _key(mission)[:2]
+
+
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_latitude_and_longitude_survive_to_1e7_degree(tmp_path, suffix):
+    rng = np.random.default_rng(11)
+    lats = rng.integers(-900_000_000, 900_000_001, 300)
+    lons = rng.integers(-1_800_000_000, 1_800_000_001, 300)
+    lats[:4], lons[:4] = [-900_000_000, 900_000_000, -1, 0], [1_800_000_000, -1_800_000_000, 1, -7]
+    items = [MissionItem(seq=k, frame=6, command=16, x=int(a), y=int(b), z=float(k) / 7)
+             for k, (a, b) in enumerate(zip(lats, lons, strict=True))]
+    mission = Mission(items=items, home=Home(lat=-33.8688197, lon=151.2092955, alt=12.5))
+    path = tmp_path / f"m{suffix}"
+    write_mission(path, mission, SCENE)
+    back = read_mission(path)
+    assert [(i.x, i.y, i.z) for i in back.items] == [(i.x, i.y, i.z) for i in items]
+    assert back.home == mission.home
+
+
+def test_geojson_draws_route_and_footprints_in_lon_lat(planned, tmp_path):
+    mission = _export(planned)
+    path = tmp_path / "m.geojson"
+    write_mission(path, mission, SCENE)
+    doc = json.loads(path.read_text())
+    assert doc["type"] == "FeatureCollection"
+    kinds = [f["properties"]["kind"] for f in doc["features"]]
+    route = doc["features"][kinds.index("route")]
+    coords = route["geometry"]["coordinates"]
+    assert route["geometry"]["type"] == "LineString"
+    assert coords[0] == [round(mission.home.lon, 7), round(mission.home.lat, 7)]
+    waypoints = [i for i in mission.items if i.command == mavlink.MAV_CMD_NAV_WAYPOINT]
+    for item in waypoints:
+        assert [round(item.lon, 7), round(item.lat, 7)] in coords
+    alts = route["properties"]["altitude_m_above_home"]
+    assert alts[0] == 0.0 and len(alts) == len(coords)
+    assert kinds.count("nfz") == SCENE.nfz_count
+    for feature in (f for f, k in zip(doc["features"], kinds, strict=True) if k == "nfz"):
+        ring = np.array(feature["geometry"]["coordinates"][0])
+        assert (ring[0] == ring[-1]).all() and len(ring) > 16
+        area2 = np.sum(ring[:-1, 0] * ring[1:, 1] - ring[1:, 0] * ring[:-1, 1])
+        assert area2 > 0  # counter-clockwise exterior ring (RFC 7946 right-hand rule)
+        zone = feature["properties"]["nfz"]
+        center = SCENE.nfz_centers[zone]
+        assert feature["properties"]["bottom_m_above_origin"] == center[2] - SCENE.nfz_radii[zone]
+        middle = ring[:-1].mean(axis=0)
+        for lon, lat in ring[:-1]:
+            s12 = Geodesic.WGS84.Inverse(middle[1], middle[0], lat, lon)["s12"]
+            assert abs(s12 - SCENE.nfz_radii[zone]) < 0.05
+
+
+GOOD_PLAN = {
+    "fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+    "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 15,
+                "hoverSpeed": 5, "plannedHomePosition": [47.39, 8.54, 488],
+                "items": [{"type": "SimpleItem", "autoContinue": True, "command": 22,
+                           "doJumpId": 1, "frame": 3,
+                           "params": [0, 0, 0, None, 47.3977, 8.5456, 10]}]},
+}
+
+
+def _plan_with(**mission_changes):
+    data = json.loads(json.dumps(GOOD_PLAN))
+    data["mission"].update(mission_changes)
+    return json.dumps(data)
+
+
+def _bad_item(**changes):
+    item = {**GOOD_PLAN["mission"]["items"][0], **changes}
+    return _plan_with(items=[GOOD_PLAN["mission"]["items"][0], item])
+
+
+BAD_FILES = [
+    (".plan", "", "file is empty"),
+    (".plan", '{"fileType": "Plan",\n "mission": ', "not valid JSON"),
+    (".plan", json.dumps({**GOOD_PLAN, "fileType": "Mission"}), "fileType"),
+    (".plan", json.dumps({"fileType": "Plan"}), "mission: missing required key"),
+    (".plan", _plan_with(plannedHomePosition="home"), "mission.plannedHomePosition"),
+    (".plan", _plan_with(items={}), "mission.items: expected a list"),
+    (".plan", _bad_item(params=[0, 0, 0, 0, 47, 8]), "mission.items[1].params"),
+    (".plan", _bad_item(params=[0, 0, 0, 0, 95, 8, 10]), "latitude 95"),
+    (".plan", _bad_item(type="ComplexItem"), "mission.items[1].type"),
+    (".plan", _bad_item(command="22"), "mission.items[1].command: expected an integer"),
+    (".plan", _bad_item(autoContinue=1), "mission.items[1].autoContinue"),
+    (".waypoints", "QGC WPL 100\n", "line 1: expected 'QGC WPL 110'"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\t488\n", "line 2: expected 12"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\t488\t1\n"
+                   "1\t0\t3\t16\t0\t0\t0\t0\tnorth\t8\t10\t1\n", "line 3: latitude 'north'"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\t488\t1\n"
+                   "2\t0\t3\t16\t0\t0\t0\t0\t47\t8\t10\t1\n", "line 3: seq 2, expected 1"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\t488\t1\n"
+                   "1\t0\t3\t16.5\t0\t0\t0\t0\t47\t8\t10\t1\n", "line 3: command '16.5'"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\t488\t1\n"
+                   "1\t0\t3\t16\t0\t0\t0\t0\t47\t181\t10\t1\n", "line 3: 181.0 is outside"),
+    (".kml", "<kml/>", "unknown mission format '.kml'"),
+]
+
+
+@pytest.mark.parametrize(("suffix", "text", "fragment"), BAD_FILES)
+def test_malformed_files_raise_one_line_naming_the_fault(tmp_path, suffix, text, fragment):
+    path = tmp_path / f"bad{suffix}"
+    path.write_text(text)
+    with pytest.raises(MissionFileError) as caught:
+        read_mission(path)
+    message = str(caught.value)
+    assert fragment in message and str(path) in message
+    assert "\n" not in message
+    assert caught.value.exit_code == 2
+
+
+def test_good_plan_reads_into_the_model():
+    mission = qgc_plan.loads(json.dumps(GOOD_PLAN), "x.plan")
+    (item,) = mission.items
+    assert (item.frame, item.command, item.x, item.y, item.z) == (6, 22, 473977000, 85456000, 10)
+    assert math.isnan(item.param4) and item.current == 1
+    assert mission.home == Home(47.39, 8.54, 488.0)
+    assert (mission.firmware, mission.vehicle) == ("px4", "multirotor")
