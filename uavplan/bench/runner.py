@@ -1,0 +1,190 @@
+"""Run every (case, algorithm, seed) once, in parallel, each result cached as JSON.
+
+A run's cache file is ``<cache>/<case>-<algorithm>-s<seed>.json``. It is reused
+when its fingerprint (scenario file contents, swarm size, iterations, time
+budget and :data:`BENCH_VERSION`) matches the run asked for, so an interrupted
+benchmark resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..fileio import write_atomic
+from ..planner import plan
+from ..scenario import Scenario, load_scenario
+
+BENCH_VERSION = 1  # bump when a run's meaning changes, to invalidate caches
+SWARMS = ("cpso", "wpso", "npso")
+PATH_POINTS = 200  # points of each run's path kept for the figures
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One scenario file of the benchmark: paper case ``number`` in 2D or 3D."""
+
+    number: int
+    dims: str  # "2d" or "3d"
+    path: Path
+
+    @property
+    def name(self) -> str:
+        return f"case{self.number:02d}" + ("-3d" if self.dims == "3d" else "")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: an algorithm on a case with a seed; ``None`` settings come from the file."""
+
+    case: Case
+    algorithm: str
+    seed: int
+    particles: int | None = None
+    iterations: int | None = None
+    budget: float | None = None  # s, for time-limited peers (OMPL)
+
+    @property
+    def key(self) -> str:
+        return f"{self.case.name}-{self.algorithm}-s{self.seed}"
+
+    def fingerprint(self) -> str:
+        settings = repr((self.particles, self.iterations, self.budget, BENCH_VERSION))
+        return hashlib.sha1(self.case.path.read_bytes() + settings.encode()).hexdigest()
+
+
+def find_cases(folder: Path, numbers: Iterable[int], dims: Iterable[str]) -> list[Case]:
+    """The paper cases ``caseNN.json`` / ``caseNN-3d.json`` in ``folder`` that were asked for."""
+    wanted_numbers, wanted_dims = set(numbers), set(dims)
+    found = []
+    for path in sorted(folder.glob("case*.json")):
+        match = re.fullmatch(r"case(\d+)(-3d)?\.json", path.name)
+        if match is None:
+            continue
+        case = Case(int(match[1]), "3d" if match[2] else "2d", path)
+        if case.number in wanted_numbers and case.dims in wanted_dims:
+            found.append(case)
+    return found
+
+
+def run_one(spec: RunSpec) -> dict[str, Any]:
+    """Run ``spec`` in this process and return its JSON-ready record."""
+    scenario = load_scenario(spec.case.path)
+    if spec.algorithm in SWARMS:
+        record = _swarm_record(scenario, spec)
+    else:
+        from . import peers  # optional dependencies, imported where they are used
+
+        record = peers.run_peer(scenario, spec)
+    straight = float(np.linalg.norm(scenario.goal - scenario.start))
+    return {
+        "key": spec.key,
+        "fingerprint": spec.fingerprint(),
+        "case": spec.case.name,
+        "number": spec.case.number,
+        "dims": spec.case.dims,
+        "algorithm": spec.algorithm,
+        "seed": spec.seed,
+        "straight": straight,
+        **record,
+    }
+
+
+def run_all(
+    specs: list[RunSpec],
+    jobs: int,
+    cache: Path | None,
+    progress: Progress,
+    fresh: bool = False,
+) -> list[dict[str, Any]]:
+    """Records of ``specs`` in order: from ``cache`` where valid, else run on ``jobs`` cores."""
+    records: dict[str, dict[str, Any]] = {}
+    todo = []
+    for spec in specs:
+        cached = None if fresh or cache is None else _read_cached(cache, spec)
+        if cached is None:
+            todo.append(spec)
+        else:
+            records[spec.key] = cached
+    done = len(records)
+    progress(done, len(specs))
+    if cache is not None:
+        cache.mkdir(parents=True, exist_ok=True)
+
+    def keep(record: dict[str, Any]) -> None:
+        nonlocal done
+        records[record["key"]] = record
+        if cache is not None:
+            write_atomic(cache / f"{record['key']}.json", json.dumps(record) + "\n")
+        done += 1
+        progress(done, len(specs))
+
+    if jobs <= 1 or len(todo) <= 1:
+        for spec in todo:
+            keep(run_one(spec))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(run_one, spec) for spec in todo]
+            for future in as_completed(futures):
+                keep(future.result())
+    return [records[spec.key] for spec in specs]
+
+
+def default_jobs() -> int:
+    """Cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def thin_path(points: np.ndarray, count: int = PATH_POINTS) -> list[list[float]]:
+    """At most ``count`` evenly spaced points of ``points`` (N, 3), first and last kept."""
+    index = np.unique(np.linspace(0, len(points) - 1, min(count, len(points))).round().astype(int))
+    return np.round(points[index], 3).tolist()
+
+
+def diversity_summary(history: np.ndarray) -> dict[str, float]:
+    """Final-iteration and mean-over-iterations diversity (eq. 14), decision-space metres."""
+    return {"final_diversity": float(history[-1]), "mean_diversity": float(history.mean())}
+
+
+def _swarm_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
+    result = plan(
+        scenario, algorithm=spec.algorithm, particles=spec.particles,
+        iterations=spec.iterations, seed=spec.seed,
+    )
+    return {
+        "particles": result.particles,
+        "iterations": result.iterations,
+        "handles": result.handle_count,
+        "samples": result.sample_count,
+        "cost": result.cost,
+        "length": result.length,
+        "min_clearance": result.min_clearance,
+        "feasible": result.feasible,
+        "wall_time": result.wall_time,
+        **diversity_summary(result.diversity_history),
+        "best_cost_history": result.best_cost_history.tolist(),
+        "diversity_history": result.diversity_history.tolist(),
+        "path": thin_path(result.path),
+    }
+
+
+def _read_cached(cache: Path, spec: RunSpec) -> dict[str, Any] | None:
+    try:
+        record = json.loads((cache / f"{spec.key}.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return record if record.get("fingerprint") == spec.fingerprint() else None
