@@ -1,0 +1,285 @@
+"""Path to mission: reduction, item layout, and the flown-leg guarantee."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import scene
+from independent import enu, point_segment_distance
+from pymavlink import mavwp
+from pymavlink.dialects.v20 import common as mavlink
+from scenes import random_scene
+
+from uavplan import parse_scenario, plan
+from uavplan.errors import InputError, UnsafeMissionError
+from uavplan.geodesy import local2geodetic
+from uavplan.mission.build import ExportSettings, build_mission
+from uavplan.mission.export import export_mission
+from uavplan.mission.fence import cylinder_entered
+from uavplan.mission.formats import write_mission
+from uavplan.mission.item import deg_to_e7
+from uavplan.mission.safety import assess, ensure_safe, flown_route
+
+ROOT = Path(__file__).resolve().parent.parent
+UNSEEN_SEEDS = range(100, 108)
+
+
+def _file_legs(path, suffix, origin: dict):
+    """Flown polyline (local ENU m) read from a .plan with json or a .waypoints with pymavlink.
+
+    Our missions fly: home (ground) -> straight up to the takeoff altitude -> every
+    positional item in order; a LAND item adds the descent at its position.
+    """
+    if suffix == ".plan":
+        doc = json.loads(path.read_text())["mission"]
+        home = doc["plannedHomePosition"]
+        rows = [(it["command"], it["frame"], *it["params"][4:7]) for it in doc["items"]]
+    else:
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(path))
+        first, *items = loader.wpoints
+        home = [first.x, first.y, first.z]
+        rows = [(w.command, w.frame, w.x, w.y, w.z) for w in items]
+    def local(lat, lon, alt):
+        return enu(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
+
+    points = [local(*home)]
+    rows_alt = [0.0]  # relative altitude of the last position
+    for command, frame, lat, lon, alt in rows:
+        if frame != mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT:
+            assert command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                               mavlink.MAV_CMD_DO_CHANGE_SPEED)
+            continue
+        if command == mavlink.MAV_CMD_NAV_TAKEOFF:
+            points.append(local(home[0], home[1], home[2] + alt))
+        if command == mavlink.MAV_CMD_NAV_LAND:
+            points.append(local(lat, lon, home[2] + rows_alt[-1]))
+        points.append(local(lat, lon, home[2] + alt))
+        rows_alt.append(alt)
+    return np.array(points)
+
+
+@pytest.mark.parametrize("seed", UNSEEN_SEEDS)
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_unseen_scenes_fly_legs_that_clear_every_nfz(tmp_path, seed, suffix):
+    """400 m x 400 m x 80 m, 45 NFZ never seen: judged from the written file alone."""
+    data = random_scene(seed)
+    s = parse_scenario(data)
+    result = plan(s, particles=40, iterations=60)
+    assert result.feasible
+    tolerance = 1.0
+    exported = export_mission(result.path, s, ExportSettings(tolerance=tolerance, end="land"))
+    path = tmp_path / f"m{suffix}"
+    write_mission(path, exported.mission, s)
+
+    legs = _file_legs(path, suffix, data["origin"])
+    centers = np.array([z["center"] for z in data["nfz"]])
+    radii = np.array([z["radius"] for z in data["nfz"]])
+    worst = min(point_segment_distance(c, a, b) - r
+                for a, b in zip(legs[:-1], legs[1:], strict=True)
+                for c, r in zip(centers, radii, strict=True))
+    assert worst >= data["clearance"]
+    airborne = legs[1:-1]  # all but the ground points at home and after landing
+    assert np.all(airborne >= -0.01) and np.all(airborne <= np.array([400, 400, 80]) + 0.01)
+    # every sample of the smoothed path lies within the tolerance of the flown legs
+    cruise = legs[1:-2]  # takeoff point (the start) .. goal
+    far = max(min(point_segment_distance(p, a, b) for a, b in zip(cruise[:-1], cruise[1:],
+                                                                  strict=True))
+              for p in result.path[::7])
+    assert far <= tolerance + 0.01
+    assert np.linalg.norm(cruise[0] - s.start) < 0.01 and np.linalg.norm(cruise[-1] - s.goal) < 0.01
+
+
+@pytest.fixture(scope="module")
+def irchel():
+    s = parse_scenario(json.loads((ROOT / "missions" / "irchel-park.json").read_text()))
+    return s, plan(s, particles=40, iterations=60)
+
+
+def test_items_are_takeoff_speed_waypoints_end(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings(speed=7.5, acceptance_radius=1.5))
+    commands = [item.command for item in mission.items]
+    assert commands[:2] == [mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_DO_CHANGE_SPEED]
+    assert commands[-1] == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    assert set(commands[2:-1]) == {mavlink.MAV_CMD_NAV_WAYPOINT}
+    assert [item.seq for item in mission.items] == list(range(len(commands)))
+    assert [item.current for item in mission.items] == [1] + [0] * (len(commands) - 1)
+    speed = mission.items[1]
+    assert (speed.param1, speed.param2, speed.param3) == (1.0, 7.5, -1.0)
+    waypoints = mission.items[2:-1]
+    assert all(w.param2 == 1.5 and w.frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+               for w in waypoints)
+    home = local2geodetic([s.start[0], s.start[1], 0.0], s.origin)[0]
+    assert (deg_to_e7(mission.home.lat), deg_to_e7(mission.home.lon)) == (
+        deg_to_e7(home[0]), deg_to_e7(home[1]))
+    takeoff = mission.items[0]
+    assert abs(takeoff.z - s.start[2]) < 0.01  # relative altitude = local z at these ranges
+    goal = local2geodetic(s.goal, s.origin)[0]
+    assert (waypoints[-1].x, waypoints[-1].y) == (deg_to_e7(goal[0]), deg_to_e7(goal[1]))
+    # relative altitude is the height above home: local z plus the tangent plane's rise
+    rise = (s.goal[0] ** 2 + s.goal[1] ** 2 - s.start[0] ** 2 - s.start[1] ** 2) / (2 * 6.371e6)
+    assert rise > 0.02 and abs(waypoints[-1].z - (s.goal[2] + rise)) < 0.002
+
+
+@pytest.mark.parametrize(("end", "command", "z"), [
+    ("land", mavlink.MAV_CMD_NAV_LAND, 0.0),
+    ("loiter", mavlink.MAV_CMD_NAV_LOITER_UNLIM, None),
+])
+def test_end_actions_sit_at_the_goal(irchel, end, command, z):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings(end=end))
+    last, goal = mission.items[-1], mission.items[-2]
+    assert last.command == command and (last.x, last.y) == (goal.x, goal.y)
+    assert last.z == (goal.z if z is None else z)
+
+
+def test_no_end_action_and_px4_yaw(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings(end="none", firmware="px4"))
+    assert mission.items[-1].command == mavlink.MAV_CMD_NAV_WAYPOINT
+    assert all(np.isnan(item.param4) for item in mission.items)
+    assert mission.firmware == "px4"
+
+
+def test_looser_tolerance_needs_fewer_items_and_the_limit_is_enforced(irchel):
+    s, result = irchel
+    counts = [len(build_mission(result.path, s, ExportSettings(tolerance=t)).items)
+              for t in (0.05, 0.3, 1.0, 5.0)]
+    assert counts == sorted(counts, reverse=True) and counts[0] > counts[-1]
+    with pytest.raises(InputError, match="--max-items 4") as caught:
+        build_mission(result.path, s, ExportSettings(tolerance=0.05, max_items=4))
+    assert caught.value.exit_code == 2
+
+
+def test_every_leg_of_a_built_mission_is_checked_from_the_items(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings(end="land"))
+    report = ensure_safe(mission, s)
+    labels = report.route.labels
+    assert labels[:3] == ["home", "seq 0 (climb)", "seq 0"]
+    assert labels[-2:] == [f"seq {len(mission.items) - 1} (approach)",
+                           f"seq {len(mission.items) - 1}"]
+    assert np.linalg.norm(report.route.points[0] - [s.start[0], s.start[1], 0]) < 0.01
+    assert np.linalg.norm(report.route.points[2] - s.start) < 0.01
+    assert report.min_clearance >= s.clearance
+
+
+def _move(mission, seq, point, scenario):
+    lat, lon, alt = local2geodetic(point, scenario.origin)[0]
+    items = list(mission.items)
+    items[seq] = replace(items[seq], x=deg_to_e7(lat), y=deg_to_e7(lon),
+                         z=alt - mission.home.alt)
+    return replace(mission, items=items)
+
+
+def test_a_waypoint_moved_into_a_zone_is_caught_naming_legs_and_zone(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings())
+    bad = _move(mission, 3, s.nfz_centers[4], s)
+    report = assess(bad, s)
+    assert not report.safe
+    hits = {(v.leg, v.nfz) for v in report.violations}
+    assert ("seq 2 -> seq 3", 4) in hits and ("seq 3 -> seq 4", 4) in hits
+    assert min(v.clearance for v in report.violations) == pytest.approx(-s.nfz_radii[4], abs=0.01)
+    with pytest.raises(UnsafeMissionError, match=r"leg seq \d -> seq \d: clearance -?\d+\.\d+ m"
+                                                 r" to nfz\[\d\], 2 m required") as caught:
+        ensure_safe(bad, s)
+    assert caught.value.exit_code == 4
+
+
+def test_a_leg_grazing_a_zone_by_less_than_the_clearance_is_caught(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings(end="none"))
+    zone = 1
+    # put the goal waypoint 1 m off the zone's surface (clearance is 2 m)
+    direction = s.goal - s.nfz_centers[zone]
+    near = s.nfz_centers[zone] + direction / np.linalg.norm(direction) * (s.nfz_radii[zone] + 1)
+    report = assess(_move(mission, len(mission.items) - 1, near, s), s)
+    grazing = [v for v in report.violations if v.nfz == zone]
+    assert grazing and min(v.clearance for v in grazing) == pytest.approx(1.0, abs=0.02)
+
+
+def test_bounds_are_checked(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings())
+    high = _move(mission, 2, [s.goal[0], s.goal[1], s.bounds_max[2] + 5], s)
+    messages = [v.message for v in assess(high, s).violations if v.nfz is None]
+    assert messages and "outside the bounds" in messages[0]
+
+
+def test_absolute_frames_and_another_home_altitude_fly_the_same_legs(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings())
+    reference = flown_route(mission, s).points
+    absolute = replace(mission, items=[
+        replace(i, frame=mavlink.MAV_FRAME_GLOBAL_INT, z=i.z + mission.home.alt)
+        if i.frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT else i for i in mission.items])
+    assert np.abs(flown_route(absolute, s).points - reference).max() < 1e-6
+    # a home 5 m higher with every relative altitude 5 m lower is the same flight,
+    # except the ground point at home itself
+    raised = replace(mission, home=replace(mission.home, alt=mission.home.alt + 5), items=[
+        replace(i, z=i.z - 5) if i.frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT else i
+        for i in mission.items])
+    assert np.abs(flown_route(raised, s).points[1:] - reference[1:]).max() < 1e-6
+
+
+@pytest.mark.parametrize(("command", "param3", "frame", "fragment"), [
+    (mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT, 0.0, 6, "does not fly a straight leg"),
+    (mavlink.MAV_CMD_NAV_LOITER_TURNS, 20.0, 6, "does not fly a straight leg"),
+    (mavlink.MAV_CMD_NAV_WAYPOINT, 0.0, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, "frame 11"),
+    (mavlink.MAV_CMD_DO_JUMP, 0.0, 2, "DO_JUMP"),
+])
+def test_legs_that_cannot_be_verified_make_a_mission_unsafe(irchel, command, param3, frame,
+                                                            fragment):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings())
+    items = list(mission.items)
+    items[2] = replace(items[2], command=command, param3=param3, frame=frame)
+    report = assess(replace(mission, items=items), s)
+    assert not report.safe and fragment in report.problems()[0]
+    with pytest.raises(UnsafeMissionError):
+        ensure_safe(replace(mission, items=items), s)
+
+
+def test_return_to_launch_is_reported_as_not_checked(irchel):
+    s, result = irchel
+    report = ensure_safe(build_mission(result.path, s, ExportSettings(end="rtl")), s)
+    assert report.safe and "return to launch" in report.route.notes[0]
+
+
+def test_a_climb_through_a_zone_under_the_start_is_refused():
+    s = parse_scenario(scene(start=[10, 10, 30], nfz=[{"center": [10, 10, 12], "radius": 5}]))
+    result = plan(s)
+    assert result.feasible
+    with pytest.raises(UnsafeMissionError, match=r"leg home -> seq 0 \(climb\).*nfz\[0\]"):
+        export_mission(result.path, s, ExportSettings())
+
+
+def test_geofence_leaves_out_zones_the_route_flies_over(irchel):
+    s0, result = irchel
+    # a zone right under the first cruise leg, well below it
+    leg_mid = (result.path[0] + result.path[40]) / 2
+    under = {"center": [leg_mid[0], leg_mid[1], 0.0], "radius": 3.0}
+    s = parse_scenario({**s0.to_dict(), "nfz": [*s0.to_dict()["nfz"], under]})
+    exported = export_mission(result.path, s, ExportSettings(), geofence=True)
+    entered = cylinder_entered(exported.report.route, s)
+    assert entered[-1] and exported.fence_skipped == list(np.nonzero(entered)[0])
+    assert len(exported.mission.fence) == s.nfz_count - len(exported.fence_skipped)
+    kept = [i for i in range(s.nfz_count) if i not in exported.fence_skipped]
+    for item, zone in zip(exported.mission.fence, kept, strict=True):
+        assert item.command == mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
+        assert item.mission_type == mavlink.MAV_MISSION_TYPE_FENCE
+        assert item.param1 == s.nfz_radii[zone]
+        # independently: no route point or leg comes within the radius horizontally
+        c = s.nfz_centers[zone] * [1, 1, 0]
+        flat = exported.report.route.points * [1, 1, 0]
+        gap = min(point_segment_distance(c, a, b) for a, b in zip(flat[:-1], flat[1:],
+                                                                  strict=True))
+        assert gap >= s.nfz_radii[zone]
+    assert any("not exported" in w and f"nfz[{s.nfz_count - 1}]" in w
+               for w in exported.warnings())
