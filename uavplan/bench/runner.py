@@ -2,12 +2,14 @@
 
 A run's cache file is ``<cache>/<case>-<algorithm>-s<seed>.json``. It is reused
 when its fingerprint (scenario file contents, swarm size, iterations, time
-budget and :data:`BENCH_VERSION`) matches the run asked for, so an interrupted
-benchmark resumes where it stopped.
+budget, :data:`BENCH_VERSION` and the source of the modules that shape a
+result) matches the run asked for, so an interrupted benchmark resumes where it
+stopped and a changed planner is re-run.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -26,6 +28,7 @@ from ..scenario import Scenario, load_scenario
 
 BENCH_VERSION = 1  # bump when a run's meaning changes, to invalidate caches
 SWARMS = ("cpso", "wpso", "npso")
+RESULT_MODULES = ("scenario.py", "spline.py", "cost.py", "pso.py", "planner.py", "bench/peers.py")
 PATH_POINTS = 200  # points of each run's path kept for the figures
 
 Progress = Callable[[int, int], None]
@@ -61,7 +64,8 @@ class RunSpec:
 
     def fingerprint(self) -> str:
         settings = repr((self.particles, self.iterations, self.budget, BENCH_VERSION))
-        return hashlib.sha1(self.case.path.read_bytes() + settings.encode()).hexdigest()
+        text = self.case.path.read_bytes() + settings.encode() + _code_digest()
+        return hashlib.sha1(text).hexdigest()
 
 
 def find_cases(folder: Path, numbers: Iterable[int], dims: Iterable[str]) -> list[Case]:
@@ -96,6 +100,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "dims": spec.case.dims,
         "algorithm": spec.algorithm,
         "seed": spec.seed,
+        "size": float(scenario.bounds_max[0] - scenario.bounds_min[0]),
+        "nfz": scenario.nfz_count,
         "straight": straight,
         **record,
     }
@@ -180,6 +186,16 @@ def _swarm_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
         "diversity_history": result.diversity_history.tolist(),
         "path": thin_path(result.path),
     }
+
+
+@functools.cache
+def _code_digest() -> bytes:
+    """Digest of the modules whose code decides a run's outcome."""
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha1()
+    for name in RESULT_MODULES:
+        digest.update((package / name).read_bytes())
+    return digest.digest()
 
 
 def _read_cached(cache: Path, spec: RunSpec) -> dict[str, Any] | None:
