@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from .bench import bench_command
 from .check import check_command
 from .plan import plan_command
 
@@ -22,3 +23,4 @@ def main() -> None:
 
 main.add_command(plan_command)
 main.add_command(check_command)
+main.add_command(bench_command)
