@@ -50,7 +50,7 @@ def summary(path: Path, item_count: int, report: SafetyReport) -> str:
     if len(report.leg_clearance) and report.leg_nearest.max() >= 0:
         k = int(report.leg_clearance.argmin())
         nearest = f" (nfz[{report.leg_nearest[k]}], leg {route.leg_name(k)})"
-    return (
-        f"{path}: {item_count} items, {len(route.points) - 1} legs, {route.length:.2f} m;"
-        f" min clearance {report.min_clearance:.3f} m{nearest}, {report.required:g} m required"
-    )
+    clearance = (f"min clearance {report.min_clearance:.3f} m{nearest},"
+                 f" {report.required:g} m required" if nearest else "no NFZ")
+    return (f"{path}: {item_count} items, {len(route.points) - 1} legs, {route.length:.2f} m;"
+            f" {clearance}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import click
@@ -112,9 +113,11 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             for line in exported.warnings():
                 click.echo(f"uavplan: warning: {line}", err=True)
             fence = f" and {len(exported.mission.fence)} fence items" if geofence else ""
+            gap = exported.report.min_clearance
+            clear = f", legs clear every NFZ by >= {gap:.2f} m" if math.isfinite(gap) else ""
             click.echo(
-                f"wrote {output}: {len(exported.mission.items)} mission items{fence},"
-                f" legs clear every NFZ by >= {exported.report.min_clearance:.2f} m", err=True,
+                f"wrote {output}: {len(exported.mission.items)} mission items{fence}{clear}",
+                err=True,
             )
 
 

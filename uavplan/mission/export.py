@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,7 +32,7 @@ class MissionExport:
                          f" an exclusion circle forbids that: {zones}")
         waypoints = [i for i in self.mission.items if i.command == MAV_CMD_NAV_WAYPOINT]
         radius = max((item.param2 for item in waypoints), default=0.0)
-        if radius > self.report.required:
+        if radius > self.report.required and math.isfinite(self.report.min_clearance):
             lines.append(f"acceptance radius {radius:g} m exceeds the clearance"
                          f" {self.report.required:g} m: a vehicle cutting corners may come"
                          " closer to a zone than the checked legs")
