@@ -275,3 +275,36 @@ def test_good_plan_reads_into_the_model():
     assert math.isnan(item.param4) and item.current == 1
     assert mission.home == Home(47.39, 8.54, 488.0)
     assert (mission.firmware, mission.vehicle) == ("px4", "multirotor")
+
+
+def test_polygon_fences_and_rally_points_round_trip_and_match_mavsdk(importers, tmp_path):
+    vertex = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
+    corners = [(473970000, 85450000), (473990000, 85450000), (473990000, 85470000)]
+    fence = [MissionItem(seq=k, frame=mavlink.MAV_FRAME_GLOBAL, command=vertex,
+                         current=int(k == 0), autocontinue=0, param1=3.0, x=x, y=y,
+                         mission_type=mavlink.MAV_MISSION_TYPE_FENCE)
+             for k, (x, y) in enumerate(corners)]
+    fence.append(MissionItem(seq=3, frame=mavlink.MAV_FRAME_GLOBAL,
+                             command=mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, autocontinue=0,
+                             param1=150.0, x=473980000, y=85460000,
+                             mission_type=mavlink.MAV_MISSION_TYPE_FENCE))
+    rally = [MissionItem(seq=0, frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                         command=mavlink.MAV_CMD_NAV_RALLY_POINT, current=1, autocontinue=0,
+                         x=473975000, y=85455000, z=20.0,
+                         mission_type=mavlink.MAV_MISSION_TYPE_RALLY)]
+    takeoff = MissionItem(seq=0, frame=6, command=22, current=1, x=473977000, y=85456000, z=10)
+    mission = Mission(items=[takeoff], home=Home(47.3977, 8.5456, 488.0), fence=fence,
+                      rally=rally, firmware="px4")
+    path = tmp_path / "fence.plan"
+    write_mission(path, mission, SCENE)
+    doc = json.loads(path.read_text())["geoFence"]
+    assert len(doc["polygons"]) == 1 and doc["polygons"][0]["inclusion"] is True
+    assert len(doc["circles"]) == 1 and doc["circles"][0]["circle"]["radius"] == 150.0
+    back = read_mission(path)
+    assert _key(back) == _key(mission)
+    imported = importers["px4"].import_qgroundcontrol_mission(str(path))
+    assert len(imported.geofence_items) == len(fence)
+    for ours, item in zip(fence, imported.geofence_items, strict=True):
+        _assert_same(ours, item, ours.seq, float32=True, file_frames=False)
+    (theirs_rally,) = imported.rally_items
+    _assert_same(rally[0], theirs_rally, 0, float32=True)

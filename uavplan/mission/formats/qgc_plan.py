@@ -6,7 +6,8 @@ frames mean the same), ``params`` = [param1..param4, lat, lon, alt] with NaN
 as ``null``, ``doJumpId`` = seq + 1, and ``Altitude``/``AltitudeMode``/
 ``AMSLAltAboveTerrain`` on items with a global position. ``plannedHomePosition``
 is [lat, lon, alt m AMSL]. Fence circles and polygons and rally points map to
-``Mission.fence`` / ``Mission.rally`` items. Only ``SimpleItem`` mission items
+``Mission.fence`` / ``Mission.rally`` items; the file keeps polygons and circles
+apart, so reading gives the polygon vertices first, then the circles, as MAVSDK does. Only ``SimpleItem`` mission items
 are read; complex items (surveys, corridors) are refused.
 """
 
@@ -221,7 +222,19 @@ class _Reader:
         return deg_to_e7(lat), deg_to_e7(lon)
 
     def fence(self, data: dict) -> list[MissionItem]:
+        """Polygon vertices, then circles, in file order (as MAVSDK imports them)."""
         fields: list[dict] = []
+        for i, raw in enumerate(self.list(data, "polygons", "geoFence")):
+            where = f"geoFence.polygons[{i}]"
+            vertices = self.key(self.obj(raw, where), "polygon", where)
+            if not isinstance(vertices, list) or len(vertices) < 3:
+                self.fail(f"{where}.polygon", "expected a list of at least 3 [lat, lon]")
+            command = (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if self.flag(raw, where)
+                       else MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+            for j, vertex in enumerate(vertices):
+                x, y = self.coordinate(self.numbers(vertex, f"{where}.polygon[{j}]", 2),
+                                       f"{where}.polygon[{j}]")
+                fields.append(dict(command=command, param1=float(len(vertices)), x=x, y=y))
         for i, raw in enumerate(self.list(data, "circles", "geoFence")):
             where = f"geoFence.circles[{i}]"
             circle = self.obj(self.key(self.obj(raw, where), "circle", where), f"{where}.circle")
@@ -234,17 +247,6 @@ class _Reader:
             command = (MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if inclusion
                        else MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)
             fields.append(dict(command=command, param1=radius, x=x, y=y))
-        for i, raw in enumerate(self.list(data, "polygons", "geoFence")):
-            where = f"geoFence.polygons[{i}]"
-            vertices = self.key(self.obj(raw, where), "polygon", where)
-            if not isinstance(vertices, list) or len(vertices) < 3:
-                self.fail(f"{where}.polygon", "expected a list of at least 3 [lat, lon]")
-            command = (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if self.flag(raw, where)
-                       else MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
-            for j, vertex in enumerate(vertices):
-                x, y = self.coordinate(self.numbers(vertex, f"{where}.polygon[{j}]", 2),
-                                       f"{where}.polygon[{j}]")
-                fields.append(dict(command=command, param1=float(len(vertices)), x=x, y=y))
         return [
             MissionItem(seq=seq, frame=MAV_FRAME_GLOBAL, current=int(seq == 0), autocontinue=0,
                         mission_type=MAV_MISSION_TYPE_FENCE, **f)
