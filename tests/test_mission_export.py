@@ -283,3 +283,12 @@ def test_geofence_leaves_out_zones_the_route_flies_over(irchel):
         assert gap >= s.nfz_radii[zone]
     assert any("not exported" in w and f"nfz[{s.nfz_count - 1}]" in w
                for w in exported.warnings())
+
+
+def test_a_takeoff_away_from_the_climb_cannot_be_verified(irchel):
+    s, result = irchel
+    mission = build_mission(result.path, s, ExportSettings())
+    moved = _move(mission, 0, s.start + [3.0, 0.0, 0.0], s)
+    report = assess(moved, s)
+    assert not report.safe
+    assert report.problems()[0].startswith("seq 0: takeoff position is 3.0 m from where")

@@ -1,13 +1,14 @@
 """The flown-leg guarantee: judge the straight legs a vehicle flies, from the items alone.
 
 :func:`flown_route` replays the items from home the way ArduPilot and PX4 fly
-them: ``TAKEOFF`` climbs vertically where the vehicle is, then goes to the item's
-position if it has one; ``WAYPOINT`` and ``LOITER_*`` fly straight to their
-position; ``LAND`` flies level to its position, then descends vertically; a
-position of 0, 0 means "here". ``RETURN_TO_LAUNCH`` ends the route: the autopilot
-flies it at its own return altitude, which no mission file records, so it is
-reported as not checked. Anything that does not fly a straight leg (splines,
-loiter circles, jumps, terrain frames) cannot be verified and counts as unsafe.
+them: ``TAKEOFF`` climbs vertically where the vehicle is (ArduPilot ignores the
+item's position, so one more than ``TAKEOFF_OFFSET`` m away cannot be verified);
+``WAYPOINT`` and ``LOITER_*`` fly straight to their position; ``LAND`` flies
+level to its position, then descends vertically; a position of 0, 0 means
+"here". ``RETURN_TO_LAUNCH`` ends the route: the autopilot flies it at its own
+return altitude, which no mission file records, so it is reported as not checked.
+Anything that does not fly a straight leg (splines, loiter circles, jumps,
+terrain frames) cannot be verified and counts as unsafe.
 
 Every leg is judged against every NFZ with the exact segment-sphere distance and,
 except the climb from and the descent to the ground, against the bounds.
@@ -45,6 +46,7 @@ from .item import (
 from .model import Mission
 
 BOUNDS_SLACK = 0.01  # m: the 1e-7 degree resolution of item coordinates
+TAKEOFF_OFFSET = 0.5  # m: largest horizontal distance of a takeoff position from the climb
 CLEARANCE_SLACK = 1e-6  # m: floating-point slack of the geodetic conversion
 _STRAIGHT = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TO_ALT)
 _CIRCLING = (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME)  # straight when radius 0
@@ -114,6 +116,7 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
     airborne: list[bool] = []
     unverified: list[str] = []
     notes: list[str] = []
+    climb_tops: list[int] = []  # index into coords of each takeoff's top of climb
 
     def go(lat: float, lon: float, alt: float, label: str, in_air: bool) -> None:
         coords.append((lat, lon, alt))
@@ -144,6 +147,7 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         alt = item.z + home.alt if item.frame in _RELATIVE else item.z
         if cmd == MAV_CMD_NAV_TAKEOFF:
             go(here_lat, here_lon, alt, f"{label} (climb)", False)
+            climb_tops.append(len(coords) - 1)
             go(lat, lon, alt, label, True)
         elif cmd == MAV_CMD_NAV_LAND:
             go(lat, lon, here_alt, f"{label} (approach)", True)
@@ -151,8 +155,14 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         else:
             go(lat, lon, alt, label, True)
 
+    points = geodetic2local(np.array(coords), scenario.origin)
+    for k in climb_tops:
+        offset = float(np.hypot(*(points[k + 1, :2] - points[k, :2])))
+        if offset > TAKEOFF_OFFSET:
+            unverified.append(f"{labels[k + 1]}: takeoff position is {offset:.1f} m from where"
+                              " the vehicle climbs; autopilots differ in how they get there")
     return FlownRoute(
-        points=geodetic2local(np.array(coords), scenario.origin),
+        points=points,
         labels=labels,
         airborne=np.array(airborne, dtype=bool),
         unverified=unverified,

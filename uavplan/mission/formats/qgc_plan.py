@@ -7,8 +7,9 @@ as ``null``, ``doJumpId`` = seq + 1, and ``Altitude``/``AltitudeMode``/
 ``AMSLAltAboveTerrain`` on items with a global position. ``plannedHomePosition``
 is [lat, lon, alt m AMSL]. Fence circles and polygons and rally points map to
 ``Mission.fence`` / ``Mission.rally`` items; the file keeps polygons and circles
-apart, so reading gives the polygon vertices first, then the circles, as MAVSDK does. Only ``SimpleItem`` mission items
-are read; complex items (surveys, corridors) are refused.
+apart, so reading gives the polygon vertices first, then the circles, as MAVSDK
+does. Only ``SimpleItem`` mission items are read; complex items (surveys,
+corridors) are refused.
 """
 
 from __future__ import annotations
