@@ -6,7 +6,9 @@ import click
 
 from .bench import bench_command
 from .check import check_command
+from .download import download_command
 from .plan import plan_command
+from .upload import upload_command
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -24,3 +26,5 @@ def main() -> None:
 main.add_command(plan_command)
 main.add_command(check_command)
 main.add_command(bench_command)
+main.add_command(upload_command)
+main.add_command(download_command)

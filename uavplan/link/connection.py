@@ -21,6 +21,7 @@ mavlink = mavutil.mavlink
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
 HEARTBEAT_PERIOD = 1.0  # s
+VEHICLE_WAIT = 10.0  # s: longest wait for the vehicle's first heartbeat (capped by the deadline)
 POLL_SLICE = 0.05  # s: longest single blocking read, so heartbeats stay on time
 
 
@@ -54,12 +55,13 @@ class MavlinkLink:
 
     def wait_vehicle(self) -> str:
         """Wait for an autopilot ``HEARTBEAT``; return "ardupilot", "px4" or "generic"."""
+        wait = min(VEHICLE_WAIT, self.deadline.remaining())
+        end = time.monotonic() + wait
         while True:
-            msg = self.recv({"HEARTBEAT"}, self.deadline.remaining(), any_source=True)
+            msg = self.recv({"HEARTBEAT"}, end - time.monotonic(), any_source=True)
             if msg is None:
                 raise LinkTimeoutError(
-                    f"no vehicle: no autopilot heartbeat on {self.url}"
-                    f" within {self.deadline.seconds:g} s"
+                    f"no vehicle: no autopilot heartbeat on {self.url} within {wait:.3g} s"
                 )
             if msg.type != mavlink.MAV_TYPE_GCS and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
                 self.target_system = msg.get_srcSystem()

@@ -31,6 +31,7 @@ from ..mission.item import (
     MAV_MISSION_TYPE_RALLY,
     MissionItem,
 )
+from .connection import VEHICLE_WAIT
 from .deadline import Deadline
 from .protocol import KIND, Progress
 from .url import LinkUrl
@@ -56,10 +57,11 @@ class MavsdkMissions:
             result = self._mavsdk.add_any_connection(url.mavsdk_url())
             if result != ConnectionResult.SUCCESS:
                 raise InputError(f"cannot open {url} with MAVSDK: {result.name}")
-            system = self._mavsdk.first_autopilot(max(deadline.remaining(), 0.1))
+            wait = max(min(VEHICLE_WAIT, deadline.remaining()), 0.1)
+            system = self._mavsdk.first_autopilot(wait)
             if system is None:
                 raise LinkTimeoutError(
-                    f"no vehicle: no autopilot heartbeat on {url} within {deadline.seconds:g} s"
+                    f"no vehicle: no autopilot heartbeat on {url} within {wait:.3g} s"
                 )
             self.autopilot = AUTOPILOT_NAMES.get(system.autopilot_type(), "generic")
             self._raw = MissionRaw(system)
@@ -69,9 +71,13 @@ class MavsdkMissions:
 
     def upload(
         self, items: list[MissionItem], mission_type: int, first_index: int = 0,
-        progress: Progress | None = None,
+        progress: Progress | None = None, copies: int = 1,
     ) -> None:
-        """Upload ``items`` (wire numbering) with ``MissionRaw``; errors as the pymavlink path."""
+        """Upload ``items`` (wire numbering) with ``MissionRaw``; errors as the pymavlink path.
+
+        MAVSDK answers each request once; ``copies`` is accepted for the common
+        interface and has no effect here.
+        """
         start = {
             MAV_MISSION_TYPE_MISSION: self._raw.upload_mission_async,
             MAV_MISSION_TYPE_FENCE: self._raw.upload_geofence_async,

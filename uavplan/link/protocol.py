@@ -61,14 +61,17 @@ class MissionProtocol:
 
     def upload(
         self, items: list[MissionItem], mission_type: int, first_index: int = 0,
-        progress: Progress | None = None,
+        progress: Progress | None = None, copies: int = 1,
     ) -> None:
         """Send ``items`` (wire numbering, seq 0..n-1) as the vehicle's ``mission_type`` list.
 
         Answers every ``MISSION_REQUEST_INT`` and legacy ``MISSION_REQUEST`` with
         ``MISSION_ITEM_INT``, in whatever order and as often as the vehicle asks.
         ``first_index`` is the wire seq of the file's item 0 (1 on ArduPilot, where
-        seq 0 is home), used only to name items in errors.
+        seq 0 is home), used only to name items in errors. ``copies`` > 1 answers each
+        request with that many copies of the item, for lossy links to vehicles that
+        give up after a few re-requests; a ``MAV_MISSION_INVALID_SEQUENCE`` NACK (what
+        some vehicles say to a duplicate) does not end the transfer.
         Raises :class:`VehicleRejectedError` on a NACK, :class:`LinkTimeoutError` when
         the vehicle falls silent, :class:`AckLostError` if only the final ACK is missing.
         """
@@ -80,8 +83,7 @@ class MissionProtocol:
         highest = -1
         retries = 0
         while True:
-            timeout = STEP_TIMEOUT if last_seq is None else ITEM_TIMEOUT
-            msg = link.recv({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}, timeout)
+            msg = link.recv({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}, STEP_TIMEOUT)
             if msg is None:
                 retries += 1
                 if retries > MAX_RETRIES or link.deadline.expired():
@@ -103,12 +105,15 @@ class MissionProtocol:
                     if highest == count - 1:
                         return
                     continue  # a stale ACK from an earlier transfer
+                if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                    continue  # a duplicate or late item; the vehicle asks again
                 raise VehicleRejectedError(
                     self._nack(kind, msg.type, last_seq, count, first_index)
                 )
             if not 0 <= msg.seq < count:
                 continue
-            self._send_item(items[msg.seq])
+            for _copy in range(copies):
+                self._send_item(items[msg.seq])
             last_seq = msg.seq
             retries = 0
             if msg.seq > highest:

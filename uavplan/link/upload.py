@@ -28,7 +28,7 @@ from .verify import verify_items
 from .wire import AUTOPILOTS, from_wire, to_wire
 
 VIAS = ("pymavlink", "mavsdk")
-DEFAULT_TIMEOUT = 30.0  # s, for the whole command
+DEFAULT_TIMEOUT = 60.0  # s, for the whole command
 DEFAULT_ATTEMPTS = 3
 
 
@@ -38,7 +38,7 @@ class Vehicle(Protocol):
     autopilot: str
 
     def upload(self, items: list[MissionItem], mission_type: int, first_index: int = 0,
-               progress: Progress | None = None) -> None: ...
+               progress: Progress | None = None, copies: int = 1) -> None: ...
 
     def download(self, mission_type: int,
                  progress: Progress | None = None) -> list[MissionItem]: ...
@@ -60,8 +60,8 @@ class UploadReport:
         lists = ", ".join(f"{n} {kind}" for kind, n in self.verified.items())
         retried = f" after {self.attempts} attempts" if self.attempts > 1 else ""
         return (
-            f"uploaded and verified {lists} items on a {self.autopilot} vehicle"
-            f" via {self.via}{retried} in {self.seconds:.2f} s"
+            f"uploaded and verified {lists} items ({self.autopilot} autopilot,"
+            f" via {self.via}{retried}) in {self.seconds:.2f} s"
         )
 
 
@@ -92,13 +92,15 @@ def open_vehicle(
 def upload_mission(
     mission: Mission, url: LinkUrl, via: str = "pymavlink", timeout: float = DEFAULT_TIMEOUT,
     fence: bool = True, signing_key: bytes | None = None, autopilot: str | None = None,
-    attempts: int = DEFAULT_ATTEMPTS, progress: Progress | None = None,
+    attempts: int = DEFAULT_ATTEMPTS, progress: Progress | None = None, item_copies: int = 1,
 ) -> UploadReport:
     """Upload ``mission`` to the vehicle at ``url`` and verify it by reading it back.
 
     ``timeout`` (s) bounds the whole call. ``autopilot`` overrides the HEARTBEAT's
     (``"ardupilot"``, ``"px4"``, ``"generic"``). ``fence=False`` leaves the vehicle's
-    fence alone. Returns only when every list sent reads back equal.
+    fence alone. ``item_copies`` > 1 sends each requested item that many times
+    (pymavlink path; helps on lossy links). Returns only when every list sent reads
+    back equal.
     """
     deadline = Deadline(timeout)
     start = time.monotonic()
@@ -111,11 +113,17 @@ def upload_mission(
             lists.append((MAV_MISSION_TYPE_FENCE, mission.fence))
         if mission.rally:
             lists.append((MAV_MISSION_TYPE_RALLY, mission.rally))
-        for mission_type, items in lists:
-            wire = to_wire(items, family, mission_type, mission.home)
+        wires = [to_wire(items, family, mission_type, mission.home)
+                 for mission_type, items in lists]
+        total = sum(len(wire) for wire in wires)
+        offset = 0
+        for (mission_type, items), wire in zip(lists, wires, strict=True):
+            shown = _offset_progress(progress, offset, total)
             used = _upload_verified(
-                vehicle, items, wire, mission_type, family, deadline, attempts, progress
+                vehicle, items, wire, mission_type, family, deadline, attempts, shown,
+                item_copies,
             )
+            offset += len(wire)
             report.verified[KIND[mission_type]] = len(items)
             report.attempts = max(report.attempts, used)
     finally:
@@ -124,16 +132,23 @@ def upload_mission(
     return report
 
 
+def _offset_progress(progress: Progress | None, offset: int, total: int) -> Progress | None:
+    """Report one list's progress as part of all lists: ``(offset + done, total)``."""
+    if progress is None:
+        return None
+    return lambda done, _count: progress(offset + done, total)
+
+
 def _upload_verified(
     vehicle: Vehicle, items: list[MissionItem], wire: list[MissionItem], mission_type: int,
-    family: str, deadline: Deadline, attempts: int, progress: Progress | None,
+    family: str, deadline: Deadline, attempts: int, progress: Progress | None, copies: int,
 ) -> int:
     """Upload one list and verify it; return the number of attempts it took."""
     first_index = len(wire) - len(items)
     for attempt in range(1, attempts + 1):
         last = attempt == attempts or deadline.expired()
         try:
-            vehicle.upload(wire, mission_type, first_index, progress)
+            vehicle.upload(wire, mission_type, first_index, progress, copies)
             ack_lost = None
         except AckLostError as err:
             ack_lost = err  # the read-back decides whether the vehicle has it

@@ -1,0 +1,91 @@
+"""``uavplan upload``: a mission file to a vehicle over MAVLink, verified by read-back."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..link.signing import read_signing_key
+from ..link.upload import DEFAULT_ATTEMPTS, DEFAULT_TIMEOUT, VIAS, upload_mission
+from ..link.url import LinkUrl, parse_url
+from ..link.wire import AUTOPILOTS
+from ..mission.formats import read_mission
+from ..mission.model import Mission
+from .common import progress_bar, report_errors
+
+_SECONDS = click.FloatRange(min=0.0, min_open=True)
+
+
+def link_options(command):
+    """The options ``upload`` and ``download`` share: how to reach the vehicle."""
+    for option in reversed([
+        click.option("--connect", "connect", required=True, metavar="URL",
+                     help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or a serial"
+                     " device such as /dev/ttyUSB0."),
+        click.option("--baud", type=click.IntRange(min=1), default=57600, show_default=True,
+                     help="Serial baud rate."),
+        click.option("--via", type=click.Choice(VIAS), default="pymavlink", show_default=True,
+                     help="uavplan's own mission-protocol client, or MAVSDK's MissionRaw."),
+        click.option("--timeout", type=_SECONDS, default=DEFAULT_TIMEOUT, show_default=True,
+                     help="Give up after this many seconds in all (exit 6)."),
+        click.option("--signing-key", type=click.Path(dir_okay=False, path_type=Path),
+                     help="MAVLink 2 signing key file: 32 raw bytes or 64 hex digits."),
+        click.option("--autopilot", type=click.Choice(AUTOPILOTS),
+                     help="Override the autopilot the vehicle's HEARTBEAT names."),
+        click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary."),
+    ]):
+        command = option(command)
+    return command
+
+
+@click.command("upload")
+@click.argument("mission_file", metavar="MISSION", type=click.Path(path_type=Path))
+@link_options
+@click.option("--no-fence", is_flag=True, help="Do not upload the file's geofence.")
+@click.option("--attempts", type=click.IntRange(min=1), default=DEFAULT_ATTEMPTS,
+              show_default=True, help="Restart a transfer that timed out up to this often.")
+@click.option("--item-copies", type=click.IntRange(1, 3), default=1, show_default=True,
+              help="Send each requested item this often (2 helps on very lossy radios).")
+@report_errors
+def upload_command(mission_file, connect, baud, via, timeout, signing_key, autopilot, quiet,
+                   no_fence, attempts, item_copies):
+    """Upload MISSION (.plan or .waypoints) to a vehicle and verify it by reading it back.
+
+    Success (exit 0) is reported only after every uploaded list (mission, fence,
+    rally) was downloaded again and equals the file item by item.
+
+    \b
+    Exit codes: 0 uploaded and verified, 2 unreadable file or malformed URL,
+    5 the vehicle rejected the mission, 6 no vehicle or the link timed out,
+    7 the read-back differs from the file.
+
+    \b
+    Examples:
+      uavplan upload hoengg.plan --connect udpin:0.0.0.0:14550
+      uavplan upload hoengg.waypoints --connect tcp:127.0.0.1:5760 --via mavsdk
+      uavplan upload hoengg.plan --connect /dev/ttyUSB0 --baud 57600 --no-fence
+    """
+    url = parse_url(connect, baud)
+    key = read_signing_key(signing_key) if signing_key is not None else None
+    mission = read_mission(mission_file)
+    upload_and_report(mission, url, via=via, timeout=timeout, fence=not no_fence,
+                      signing_key=key, autopilot=autopilot, attempts=attempts,
+                      item_copies=item_copies, quiet=quiet)
+
+
+def upload_and_report(mission: Mission, url: LinkUrl, quiet: bool = False, **options) -> None:
+    """Upload and verify ``mission`` with a progress bar; print the summary unless quiet.
+
+    ``options`` are :func:`uavplan.link.upload.upload_mission`'s keywords.
+    """
+    total = len(mission.items) + len(mission.fence) + len(mission.rally)
+    with progress_bar("uploading", total, quiet) as progress:
+        report = upload_mission(mission, url, progress=progress, **options)
+    if not quiet:
+        click.echo(report.summary())
+        if mission.firmware not in ("generic", report.autopilot) and report.autopilot != "generic":
+            click.echo(
+                f"uavplan: warning: the file is for {mission.firmware},"
+                f" the vehicle is {report.autopilot}", err=True,
+            )
