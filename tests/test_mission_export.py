@@ -246,10 +246,21 @@ def test_legs_that_cannot_be_verified_make_a_mission_unsafe(irchel, command, par
         ensure_safe(replace(mission, items=items), s)
 
 
-def test_return_to_launch_is_reported_as_not_checked(irchel):
+def test_return_to_launch_is_reported_as_not_checked_with_the_zones_under_its_line(irchel):
     s, result = irchel
     report = ensure_safe(build_mission(result.path, s, ExportSettings(end="rtl")), s)
-    assert report.safe and "return to launch" in report.route.notes[0]
+    (note,) = report.notes
+    assert report.safe and "return to launch" in note and "not checked" in note
+    # independently: the footprints (radius + clearance) the goal -> home line crosses
+    home, goal = np.array([s.start[0], s.start[1], 0.0]), s.goal * [1, 1, 0]
+    crossed = [i for i, (c, r) in enumerate(zip(s.nfz_centers, s.nfz_radii, strict=True))
+               if point_segment_distance(c * [1, 1, 0], goal, home) < r + s.clearance]
+    assert crossed, "irchel-park's zones sit on the diagonal"
+    assert ", ".join(f"nfz[{i}]" for i in crossed) in note
+    top = max(s.nfz_centers[i, 2] + s.nfz_radii[i] + s.clearance for i in crossed)
+    assert f"return above {top:.1f} m" in note
+    landing = build_mission(result.path, s, ExportSettings(end="land"))
+    assert assess(landing, s).notes == []
 
 
 def test_a_climb_through_a_zone_under_the_start_is_refused():

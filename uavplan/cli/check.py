@@ -32,7 +32,7 @@ def check_command(mission, scenario):
     loaded = read_mission(mission)
     report = assess(loaded, load_scenario(scenario))
     click.echo(summary(mission, len(loaded.items), report))
-    for note in report.route.notes:
+    for note in report.notes:
         click.echo(f"note: {note}")
     problems = report.problems()
     for line in problems:

@@ -25,7 +25,7 @@ class MissionExport:
 
     def warnings(self) -> list[str]:
         """One line per caveat: unchecked RTL, fence zones left out, corner cutting."""
-        lines = list(self.report.route.notes)
+        lines = list(self.report.notes)
         if self.fence_skipped:
             zones = ", ".join(f"nfz[{i}]" for i in self.fence_skipped)
             lines.append(f"fence: not exported, as the mission flies over or under them and"

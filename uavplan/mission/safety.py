@@ -62,7 +62,7 @@ class FlownRoute:
     labels: list[str]  # what puts the vehicle at each point: "home", "seq 3", ...
     airborne: np.ndarray  # (m - 1,) bool: leg judged against the bounds too
     unverified: list[str] = field(default_factory=list)  # items no straight leg describes
-    notes: list[str] = field(default_factory=list)  # flown but not checked (RTL)
+    return_seq: int | None = None  # the RETURN_TO_LAUNCH item that ends the route, if any
 
     @property
     def length(self) -> float:
@@ -92,6 +92,7 @@ class SafetyReport:
     leg_nearest: np.ndarray  # (m - 1,) index of that zone, -1 without zones
     violations: list[LegViolation]
     required: float  # the scenario's clearance, m
+    notes: list[str] = field(default_factory=list)  # flown but not checked (the RTL return)
 
     @property
     def safe(self) -> bool:
@@ -115,7 +116,7 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
     labels = ["home"]
     airborne: list[bool] = []
     unverified: list[str] = []
-    notes: list[str] = []
+    return_seq = None
     climb_tops: list[int] = []  # index into coords of each takeoff's top of climb
 
     def go(lat: float, lon: float, alt: float, label: str, in_air: bool) -> None:
@@ -127,8 +128,7 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         label = f"seq {item.seq}"
         cmd = item.command
         if cmd == MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            notes.append(f"{label}: return to launch flies straight home at the autopilot's"
-                         " return altitude (RTL_ALT / RTL_RETURN_ALT): that leg is not checked")
+            return_seq = item.seq
             break
         if cmd == MAV_CMD_DO_JUMP:
             unverified.append(f"{label}: DO_JUMP repeats legs that are not checked")
@@ -166,7 +166,7 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         labels=labels,
         airborne=np.array(airborne, dtype=bool),
         unverified=unverified,
-        notes=notes,
+        return_seq=return_seq,
     )
 
 
@@ -199,7 +199,8 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
                             f" {_fmt(scenario.bounds_min)}..{_fmt(scenario.bounds_max)}",
                 ))
                 break
-    return SafetyReport(route, clearance, nearest, violations, scenario.clearance)
+    notes = [] if route.return_seq is None else [_return_note(route, scenario)]
+    return SafetyReport(route, clearance, nearest, violations, scenario.clearance, notes)
 
 
 def ensure_safe(mission: Mission, scenario: Scenario) -> SafetyReport:
@@ -210,6 +211,25 @@ def ensure_safe(mission: Mission, scenario: Scenario) -> SafetyReport:
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise UnsafeMissionError(problems[0] + more)
     return report
+
+
+def _return_note(route: FlownRoute, scenario: Scenario) -> str:
+    """What is known about the unchecked RTL leg: the footprints its line home crosses."""
+    note = (f"seq {route.return_seq}: return to launch flies straight home at the autopilot's"
+            " return altitude (RTL_ALT / RTL_RETURN_ALT), not checked")
+    if scenario.nfz_count == 0:
+        return note
+    flat = route.points[[-1, 0]] * [1.0, 1.0, 0.0]
+    centers = scenario.nfz_centers * [1.0, 1.0, 0.0]
+    reach = scenario.nfz_radii + scenario.clearance
+    crossed = np.nonzero(
+        np.sqrt(segment_squared_distances(flat[:1], flat[1:], centers))[0] < reach
+    )[0]
+    if len(crossed) == 0:
+        return note + "; its line home crosses no NFZ footprint"
+    top = float(np.max(scenario.nfz_centers[crossed, 2] + reach[crossed]) - route.points[0, 2])
+    zones = ", ".join(f"nfz[{i}]" for i in crossed)
+    return note + f"; its line home passes over {zones}: return above {top:.1f} m or --end land"
 
 
 def _fmt(p: np.ndarray) -> str:
