@@ -20,6 +20,7 @@ from mavsdk import (
     ConnectionResult,
     Mavsdk,
     MavsdkError,
+    log_subscribe,
 )
 from mavsdk.plugins.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
@@ -50,6 +51,7 @@ class MavsdkMissions:
     def __init__(self, url: LinkUrl, deadline: Deadline) -> None:
         self.url = url
         self.deadline = deadline
+        log_subscribe(_quiet)  # errors come back as results; keep stderr to one line
         self._mavsdk = Mavsdk(
             Configuration.create_with_component_type(ComponentType.GROUND_STATION)
         )
@@ -142,6 +144,11 @@ class MavsdkMissions:
 
     def close(self) -> None:
         self._mavsdk.destroy()
+
+
+def _quiet(_level: object, _message: str, _file: str | None, _line: int) -> bool:
+    """MAVSDK log handler that swallows its console output."""
+    return True
 
 
 def to_raw(item: MissionItem) -> RawItem:

@@ -1,0 +1,147 @@
+"""A small vehicle side of the mission protocol on pymavlink, with scripted misbehaviour.
+
+MAVSDK's MissionRawServer is the reference vehicle in these tests; it never NACKs,
+never alters what it stores and only sends MISSION_REQUEST_INT, always in order.
+This vehicle does the things it cannot: announce itself as ArduPilot or PX4, ask
+with legacy MISSION_REQUEST, ask out of order and twice, NACK an item, store an item
+differently from what it received, require MAVLink 2 signing. It runs in a thread
+on a real UDP socket on 127.0.0.1.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from dataclasses import dataclass, field, replace
+
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil  # noqa: E402
+
+from uavplan.link.protocol import item_from_message  # noqa: E402
+from uavplan.link.sim_vehicle import free_udp_port  # noqa: E402
+from uavplan.mission.item import MissionItem  # noqa: E402
+
+mavutil.set_dialect("common")
+mavlink = mavutil.mavlink
+
+
+@dataclass
+class Script:
+    """What the vehicle does differently from a plain, correct autopilot."""
+
+    autopilot: int = mavlink.MAV_AUTOPILOT_GENERIC
+    legacy_requests: bool = False  # ask with MISSION_REQUEST instead of _INT
+    shuffled_requests: bool = False  # ask for every item twice, last first
+    nack_seq: int | None = None  # NACK this seq with nack_result
+    nack_result: int = mavlink.MAV_MISSION_INVALID_PARAM1
+    alter_seq: int | None = None  # store this seq with z + 5 m
+    signing_key: bytes | None = None
+    requests_seen: list[tuple[str, int]] = field(default_factory=list)
+
+
+class ScriptedVehicle:
+    """System 1, component 1 on ``udpin:127.0.0.1:PORT``; stores lists per mission_type."""
+
+    def __init__(self, script: Script | None = None) -> None:
+        self.script = script or Script()
+        self.port = free_udp_port()
+        self.stored: dict[int, list[MissionItem]] = {0: [], 1: [], 2: []}
+        self.received_signed: list[bool] = []
+        self._conn = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{self.port}", source_system=1, source_component=1
+        )
+        if self.script.signing_key is not None:
+            self._conn.setup_signing(self.script.signing_key, sign_outgoing=True)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    @property
+    def url(self) -> str:
+        return f"udpout:127.0.0.1:{self.port}"
+
+    def __enter__(self) -> ScriptedVehicle:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self._conn.close()
+
+    def _run(self) -> None:
+        last_beat = 0.0
+        while not self._stop.is_set():
+            if time.monotonic() - last_beat > 0.2 and self._conn.last_address:
+                last_beat = time.monotonic()
+                self._conn.mav.heartbeat_send(
+                    mavlink.MAV_TYPE_QUADROTOR, self.script.autopilot, 0, 0, 0
+                )
+            msg = self._conn.recv_match(blocking=True, timeout=0.05)
+            if msg is None or msg.get_type() == "BAD_DATA":
+                continue
+            self.received_signed.append(msg.get_signed())
+            kind = msg.get_type()
+            if kind == "MISSION_COUNT":
+                self._receive(msg.count, msg.mission_type)
+            elif kind == "MISSION_REQUEST_LIST":
+                self._send(msg.mission_type)
+            elif kind == "MISSION_CLEAR_ALL":
+                self.stored[msg.mission_type] = []
+                self._ack(mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)
+
+    def _ack(self, result: int, mission_type: int) -> None:
+        self._conn.mav.mission_ack_send(255, 190, result, mission_type)
+
+    def _request(self, seq: int, mission_type: int) -> None:
+        script = self.script
+        name = "MISSION_REQUEST" if script.legacy_requests else "MISSION_REQUEST_INT"
+        script.requests_seen.append((name, seq))
+        if script.legacy_requests:
+            self._conn.mav.mission_request_send(255, 190, seq, mission_type)
+        else:
+            self._conn.mav.mission_request_int_send(255, 190, seq, mission_type)
+
+    def _receive(self, count: int, mission_type: int) -> None:
+        script = self.script
+        order = list(range(count))
+        if script.shuffled_requests:
+            order = [seq for pair in zip(reversed(order), reversed(order), strict=True)
+                     for seq in pair]
+        items: dict[int, MissionItem] = {}
+        for seq in order:
+            for _retry in range(10):
+                self._request(seq, mission_type)
+                msg = self._conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=0.5)
+                if msg is not None and msg.seq == seq:
+                    break
+            else:
+                return  # the ground station went away: abandon the transfer
+            if seq == script.nack_seq:
+                self._ack(script.nack_result, mission_type)
+                return
+            item = item_from_message(msg)
+            if seq == script.alter_seq:
+                item = replace(item, z=item.z + 5.0)
+            items[seq] = item
+        self.stored[mission_type] = [items[seq] for seq in range(count)]
+        self._ack(mavlink.MAV_MISSION_ACCEPTED, mission_type)
+
+    def _send(self, mission_type: int) -> None:
+        items = self.stored[mission_type]
+        self._conn.mav.mission_count_send(255, 190, len(items), mission_type)
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            msg = self._conn.recv_match(
+                type=["MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True, timeout=0.1
+            )
+            if msg is None:
+                continue
+            if msg.get_type() == "MISSION_ACK":
+                return
+            if 0 <= msg.seq < len(items):
+                it = items[msg.seq]
+                self._conn.mav.mission_item_int_send(
+                    255, 190, it.seq, it.frame, it.command, it.current, it.autocontinue,
+                    it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mission_type,
+                )
