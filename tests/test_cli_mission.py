@@ -105,7 +105,7 @@ def mission_files(write_scene, tmp_path):
     files = {}
     for suffix in (".plan", ".waypoints"):
         files[suffix] = tmp_path / f"m{suffix}"
-        assert _run("plan", source, "-q", "-o", files[suffix]).exit_code == 0
+        assert _run("plan", source, "-q", "--end", "rtl", "-o", files[suffix]).exit_code == 0
     return source, files
 
 

@@ -102,7 +102,8 @@ def irchel():
 
 def test_items_are_takeoff_speed_waypoints_end(irchel):
     s, result = irchel
-    mission = build_mission(result.path, s, ExportSettings(speed=7.5, acceptance_radius=1.5))
+    settings = ExportSettings(end="rtl", speed=7.5, acceptance_radius=1.5)
+    mission = build_mission(result.path, s, settings)
     commands = [item.command for item in mission.items]
     assert commands[:2] == [mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_DO_CHANGE_SPEED]
     assert commands[-1] == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH

@@ -35,7 +35,7 @@ _POSITIVE = click.FloatRange(min=0.0, min_open=True)
     help="Write the result; the format follows the extension: .json (path),"
     " .plan (QGroundControl), .waypoints (Mission Planner), .geojson (map).",
 )
-@click.option("--end", type=click.Choice(END_ACTIONS), default="rtl", show_default=True,
+@click.option("--end", type=click.Choice(END_ACTIONS), default="land", show_default=True,
               help="Mission end action after the goal.")
 @click.option("--speed", type=_POSITIVE, help="Ground speed m/s set after takeoff [vehicle's].")
 @click.option("--acceptance-radius", type=_POSITIVE, default=1.0, show_default=True,

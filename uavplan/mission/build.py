@@ -53,7 +53,7 @@ _THROTTLE_UNCHANGED = -1.0  # DO_CHANGE_SPEED param3
 class ExportSettings:
     """How a path becomes a mission. Metres and metres per second."""
 
-    end: str = "rtl"  # one of END_ACTIONS
+    end: str = "land"  # one of END_ACTIONS; land keeps every flown leg checked
     speed: float | None = None  # ground speed set after takeoff; None keeps the vehicle's
     acceptance_radius: float = 1.0  # waypoint param2
     tolerance: float = 1.0  # largest distance of a leg from the smoothed path
