@@ -48,6 +48,7 @@ class ScriptedVehicle:
         self.port = free_udp_port()
         self.stored: dict[int, list[MissionItem]] = {0: [], 1: [], 2: []}
         self.received_signed: list[bool] = []
+        self.acks_received: list[tuple[int, int]] = []  # (result, mission_type)
         self._conn = mavutil.mavlink_connection(
             f"udpin:127.0.0.1:{self.port}", source_system=1, source_component=1
         )
@@ -138,6 +139,7 @@ class ScriptedVehicle:
             if msg is None:
                 continue
             if msg.get_type() == "MISSION_ACK":
+                self.acks_received.append((msg.type, msg.mission_type))
                 return
             if 0 <= msg.seq < len(items):
                 it = items[msg.seq]

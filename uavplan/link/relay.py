@@ -43,14 +43,16 @@ class RelayStats:
 class UdpRelay:
     """Relay between ground (``port``) and the vehicle at 127.0.0.1:``vehicle_port``.
 
-    ``dead = True`` drops everything from then on, like a link that died.
+    ``dead = True`` drops everything from then on, like a link that died; so does
+    reaching ``cut_after`` packets (both directions counted).
     """
 
     def __init__(self, vehicle_port: int, up: Faults | None = None,
-                 down: Faults | None = None, seed: int = 0) -> None:
+                 down: Faults | None = None, seed: int = 0, cut_after: int | None = None) -> None:
         self.vehicle = ("127.0.0.1", vehicle_port)
         self.faults = {"up": up or Faults(), "down": down or Faults()}
         self.dead = False
+        self.cut_after = cut_after
         self.stats = RelayStats()
         self._random = random.Random(seed)
         self._ground: tuple[str, int] | None = None
@@ -105,6 +107,8 @@ class UdpRelay:
     def _inject(self, direction: str, data: bytes) -> None:
         faults, rng, stats = self.faults[direction], self._random, self.stats
         stats.received[direction] += 1
+        if self.cut_after is not None and sum(stats.received.values()) > self.cut_after:
+            self.dead = True
         if self.dead or rng.random() < faults.loss:
             stats.dropped[direction] += 1
             return
