@@ -30,6 +30,8 @@ import numpy as np
 
 PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
+_GRID_ADVANTAGE = 16  # bin zones only if a cell lists at most 1/16 of them on average
+_GRID_MAX_CELLS = 256  # cells along the longer side at most
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,20 +70,11 @@ class SwarmCost:
     def _zone_depths(self, xyz, steps, lengths, n_samples) -> tuple[np.ndarray, np.ndarray]:
         """Depths max(0, 1 - d_ij / R_i) and flat segment indices j of the pairs that can touch.
 
-        Segment j runs from ``xyz[:, j]`` by ``steps[:, j]``. Exact, but only for
-        the pairs that can touch: a zone is skipped for a segment when the
-        segment's midpoint is farther than R_i + half its length from the
-        centre, tested for all pairs with one matrix product.
+        Segment j runs from ``xyz[:, j]`` by ``steps[:, j]``. Exact, but computed
+        only for candidate pairs (:meth:`_candidates`); every other pair is
+        provably outside its zone and has depth 0.
         """
-        half = 0.5 * lengths[:-1] + _PRUNE_SLACK
-        mid = xyz[:, :-1] + 0.5 * steps
-        # [-2c, |c|^2 - R^2, 1, -2R] . [m, 1, |m|^2 - h^2, h] = |m - c|^2 - (R + h)^2
-        rows = np.empty((6, mid.shape[1]))
-        rows[:3] = mid
-        rows[3] = 1.0
-        rows[4] = np.einsum("kn,kn->n", mid, mid) - half * half
-        rows[5] = half
-        zone, segment = np.divmod(np.flatnonzero(self._zone_rows @ rows < 0.0), mid.shape[1])
+        segment, zone = self._candidates(xyz[:, :-1] + 0.5 * steps, 0.5 * lengths[:-1])
         real = segment % n_samples != n_samples - 1  # drop the steps from one path to the next
         zone, segment = zone[real], segment[real]
         d = steps[:, segment]
@@ -92,15 +85,104 @@ class SwarmCost:
         dist = np.sqrt(np.einsum("kn,kn->n", to_center, to_center))
         return np.maximum(0.0, 1.0 - dist / self.radii[zone]), segment
 
+    def _candidates(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(segment, zone) pairs that may touch, for midpoints (3, N) and half-lengths (N,).
+
+        A segment whose midpoint lies in a cell of :attr:`_grid` and whose half
+        length is at most the grid's reach gets that cell's zones; every other
+        segment is tested against all zones by :meth:`_reaching`.
+        """
+        grid = self._grid
+        if grid is None:
+            return self._reaching(mid, half)
+        cell, fits = grid.locate(mid, half)
+        listed = np.flatnonzero(fits)
+        zones = grid.zones[cell[listed]]  # (N', W), -1 pads
+        used = zones >= 0
+        segment = np.broadcast_to(listed[:, None], zones.shape)[used]
+        rest = np.flatnonzero(~fits)
+        if len(rest) == 0:
+            return segment, zones[used]
+        rest_segment, rest_zone = self._reaching(mid[:, rest], half[rest])
+        segment = np.concatenate([segment, rest[rest_segment]])
+        return segment, np.concatenate([zones[used], rest_zone])
+
+    def _reaching(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(segment, zone) pairs whose midpoint is within R_i + half-length, by one product."""
+        half = half + _PRUNE_SLACK
+        # [-2c, |c|^2 - R^2, 1, -2R] . [m, 1, |m|^2 - h^2, h] = |m - c|^2 - (R + h)^2
+        rows = np.empty((6, mid.shape[1]))
+        rows[:3] = mid
+        rows[3] = 1.0
+        rows[4] = np.einsum("kn,kn->n", mid, mid) - half * half
+        rows[5] = half
+        zone, segment = np.divmod(np.flatnonzero(self._zone_rows @ rows < 0.0), mid.shape[1])
+        return segment, zone
+
     @cached_property
     def _zone_rows(self) -> np.ndarray:
-        """(n, 6) zone factors of the pruning product in :meth:`_zone_depths`."""
+        """(n, 6) zone factors of the pruning product in :meth:`_reaching`."""
         rows = np.empty((len(self.radii), 6))
         rows[:, :3] = -2.0 * self.centers
         rows[:, 3] = np.einsum("ij,ij->i", self.centers, self.centers) - self.radii**2
         rows[:, 4] = 1.0
         rows[:, 5] = -2.0 * self.radii
         return rows
+
+    @cached_property
+    def _grid(self) -> ZoneGrid | None:
+        """Zones binned on the bounds' ground plane, or None when binning would not prune."""
+        return ZoneGrid.build(self.centers, self.radii, self.bounds_min, self.bounds_max)
+
+
+@dataclass(frozen=True, eq=False)
+class ZoneGrid:
+    """Square cells over the bounds' x-y extent listing the zones a short segment may touch.
+
+    Zone i is listed in a cell when its centre is within R_i + ``reach`` (in x-y)
+    of the cell. A segment of half length h <= ``reach`` whose midpoint m lies in
+    the cell can only come within R_i of centre c if |m - c| <= R_i + h, so every
+    zone it may touch is listed: the pruning is exact.
+    """
+
+    origin: np.ndarray  # (2,) m, x-y corner of cell (0, 0)
+    cell: float  # m, side of a cell
+    shape: tuple[int, int]  # cells along x and y
+    reach: float  # m, longest half segment a cell's list covers
+    zones: np.ndarray  # (cells, W) zone indices per cell, -1 padded
+
+    @classmethod
+    def build(cls, centers, radii, bounds_min, bounds_max) -> ZoneGrid | None:
+        """The grid for these zones, or None when its lists would not be much shorter than n."""
+        n = len(radii)
+        extent = np.maximum(bounds_max[:2] - bounds_min[:2], 1e-9)
+        if n < _GRID_ADVANTAGE:
+            return None
+        side = max(0.5 * float(np.sqrt(extent.prod() / n)), float(extent.max()) / _GRID_MAX_CELLS)
+        shape = tuple(int(k) for k in np.ceil(extent / side))
+        reach = 0.5 * side
+        low = bounds_min[:2] + side * np.stack(
+            np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij"), axis=-1
+        ).reshape(-1, 2)  # (cells, 2) lower corners
+        gap = np.maximum(low[:, None] - centers[None, :, :2], 0.0)
+        gap += np.maximum(centers[None, :, :2] - (low[:, None] + side), 0.0)
+        listed = (gap**2).sum(axis=2) <= (radii + reach + _PRUNE_SLACK) ** 2  # (cells, n)
+        counts = listed.sum(axis=1)
+        if counts.mean() * _GRID_ADVANTAGE > n:  # exact tests on the lists would cost more
+            return None
+        width = int(counts.max())
+        order = np.argsort(~listed, axis=1, kind="stable")[:, :width]
+        zones = np.where(np.take_along_axis(listed, order, axis=1), order, -1)
+        return cls(bounds_min[:2].astype(float), side, shape, reach, zones)
+
+    def locate(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat cell index (N,) of midpoints (3, N), and whether the cell's list covers them."""
+        index = np.floor((mid[:2] - self.origin[:, None]) / self.cell).astype(np.intp)
+        fits = half <= self.reach
+        fits &= (index[0] >= 0) & (index[0] < self.shape[0])
+        fits &= (index[1] >= 0) & (index[1] < self.shape[1])
+        cell = np.where(fits, index[0] * self.shape[1] + index[1], 0)
+        return cell, fits
 
 
 def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
