@@ -1,0 +1,159 @@
+"""Speed benchmark: our swarm kernel vs a per-particle loop vs pyswarms, and scaling in NFZ.
+
+Prints, from one process and one run each (seed 1):
+
+1. Case 10 of the paper (200 particles x 150 iterations, 40 NFZ, planar):
+   * ``uavplan``: a full :func:`uavplan.planner.plan` (whole swarm as arrays);
+   * ``per-particle loop``: the same n-PSO loop, but each evaluation fits
+     ``scipy.interpolate.splprep(s=0.2)`` through each particle's nodes, samples
+     it and computes the same cost (length + depth penalty on exact segment
+     distances) particle by particle, as a straightforward Python port of the
+     paper would;
+   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planner.PathProblem`.
+2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
+   planned with the default settings (n-PSO, 100 x 100), and how time grows.
+
+Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
+``--profile`` adds a cProfile of the case-10 plan.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import splev, splprep
+
+from uavplan.cost import segment_squared_distances
+from uavplan.planner import DEFAULT_HANDLES, build_problem, default_samples, plan
+from uavplan.pso import VARIANTS, optimise
+from uavplan.scenario import Scenario, load_scenario, parse_scenario
+
+CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"
+SCALE_COUNTS = (100, 300, 1000)
+SCALE_SIDE = 5000.0  # m
+SCALE_HEIGHT = 150.0  # m
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--profile", action="store_true", help="cProfile the case-10 plan")
+    parser.add_argument("--skip-loop", action="store_true", help="skip the slow per-particle loop")
+    args = parser.parse_args()
+    scenario = load_scenario(CASE10)
+    plan(scenario, iterations=2)  # warm caches and imports
+    print(f"case 10: {scenario.planner.particles} particles x {scenario.planner.iterations}"
+          f" iterations, {scenario.nfz_count} NFZ, K = {DEFAULT_HANDLES} handles,"
+          f" M = {default_samples(scenario)} samples")
+    ours = _timed(lambda: plan(scenario))
+    print(f"  uavplan kernel     {ours:8.3f} s")
+    if not args.skip_loop:
+        loop = _timed(lambda: per_particle_plan(scenario))
+        print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan")
+    peer = _pyswarms_time(scenario)
+    if peer is not None:
+        print(f"  pyswarms gbest     {peer:8.3f} s   {peer / ours:6.1f}x uavplan")
+    if args.profile:
+        profiler = cProfile.Profile()
+        profiler.runcall(plan, scenario)
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(8)
+    print("scale: 5 km x 5 km x 150 m, default settings (n-PSO, 100 x 100)")
+    previous = None
+    for count in SCALE_COUNTS:
+        scene = scale_scene(count)
+        began = time.perf_counter()
+        result = plan(scene)
+        took = time.perf_counter() - began
+        growth = f"  {took / previous[1]:4.1f}x time for {count / previous[0]:.1f}x NFZ" \
+            if previous else ""
+        print(f"  {count:5d} NFZ  {took:7.3f} s  M = {result.sample_count}"
+              f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
+              f"  length {result.length:7.0f} m{growth}")
+        previous = (count, took)
+
+
+def per_particle_plan(scenario: Scenario) -> float:
+    """n-PSO with a cost evaluated one particle at a time through splprep; best cost, m."""
+    samples = default_samples(scenario)
+    problem = build_problem(scenario, DEFAULT_HANDLES, samples)
+    axes = problem.free_axes
+    cost = problem.cost
+    u = np.linspace(0.0, 1.0, samples)
+
+    def one_by_one(x: np.ndarray) -> np.ndarray:
+        out = np.empty(len(x))
+        for i, nodes in enumerate(problem.nodes(x)):
+            tck, _ = splprep(list(nodes[:, axes].T), s=0.2, k=3, quiet=1)
+            path = np.repeat(nodes[:1], samples, axis=0)
+            path[:, axes] = np.column_stack(splev(u, tck))
+            length = np.sqrt((np.diff(path, axis=0) ** 2).sum(axis=1)).sum()
+            dist = np.sqrt(segment_squared_distances(path[:-1], path[1:], cost.centers))
+            depth = np.maximum(0.0, 1.0 - dist / cost.radii).sum()
+            low = np.maximum(cost.bounds_min - path, 0.0)
+            high = np.maximum(path - cost.bounds_max, 0.0)
+            extent = np.maximum(cost.bounds_max - cost.bounds_min, 1.0)
+            out[i] = length + cost.scale * (depth + ((low + high) / extent).sum())
+        return out
+
+    settings = scenario.planner
+    result = optimise(one_by_one, problem.lower, problem.upper, VARIANTS["npso"],
+                      settings.particles, settings.iterations, np.random.default_rng(1))
+    return result.best_cost
+
+
+def scale_scene(count: int, seed: int = 5) -> Scenario:
+    """A seeded 5 km square scene with ``count`` spheres (radius 20-80 m) at 0-120 m altitude."""
+    rng = np.random.default_rng([seed, count])
+    start, goal = np.array([100.0, 100.0, 30.0]), np.array([4900.0, 4900.0, 60.0])
+    centers = np.column_stack([rng.uniform(0, SCALE_SIDE, (count, 2)),
+                               rng.uniform(0, 120.0, count)])
+    radii = rng.uniform(20.0, 80.0, count)
+    keep = (np.linalg.norm(centers - start, axis=1) > radii + 20) & \
+        (np.linalg.norm(centers - goal, axis=1) > radii + 20)
+    while not keep.all():  # redraw zones on start or goal
+        centers[~keep, :2] = rng.uniform(0, SCALE_SIDE, (int((~keep).sum()), 2))
+        keep = (np.linalg.norm(centers - start, axis=1) > radii + 20) & \
+            (np.linalg.norm(centers - goal, axis=1) > radii + 20)
+    return parse_scenario({
+        "name": f"scale-{count}",
+        "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+        "bounds": {"min": [0, 0, 0], "max": [SCALE_SIDE, SCALE_SIDE, SCALE_HEIGHT]},
+        "start": start.tolist(), "goal": goal.tolist(),
+        "nfz": [{"center": c.tolist(), "radius": float(r)}
+                for c, r in zip(centers, radii, strict=True)],
+        "clearance": 5.0,
+    }, source=f"<scale-{count}>")
+
+
+def _pyswarms_time(scenario: Scenario) -> float | None:
+    try:
+        import pyswarms
+    except ImportError as err:
+        print(f"  pyswarms           not installed ({err}); pip install '.[bench]'")
+        return None
+    settings = scenario.planner
+
+    def run() -> None:
+        problem = build_problem(scenario, DEFAULT_HANDLES, default_samples(scenario))
+        np.random.seed(1)
+        optimiser = pyswarms.single.GlobalBestPSO(
+            n_particles=settings.particles, dimensions=len(problem.lower),
+            options={"c1": 1.49618, "c2": 1.49618, "w": 0.7298},
+            bounds=(problem.lower, problem.upper))
+        optimiser.optimize(problem, iters=settings.iterations, verbose=False)
+
+    return _timed(run)
+
+
+def _timed(work) -> float:
+    began = time.perf_counter()
+    work()
+    return time.perf_counter() - began
+
+
+if __name__ == "__main__":
+    main()
