@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import multiprocessing
 import os
 import re
 from collections.abc import Callable, Iterable
@@ -29,6 +30,7 @@ from ..scenario import Scenario, load_scenario
 BENCH_VERSION = 1  # bump when a run's meaning changes, to invalidate caches
 SWARMS = ("cpso", "wpso", "npso")
 RESULT_MODULES = ("scenario.py", "spline.py", "cost.py", "pso.py", "planner.py", "bench/peers.py")
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 PATH_POINTS = 200  # points of each run's path kept for the figures
 
 Progress = Callable[[int, int], None]
@@ -140,7 +142,10 @@ def run_all(
         for spec in todo:
             keep(run_one(spec))
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for name in BLAS_THREAD_VARIABLES:  # one BLAS thread per worker: no oversubscription
+            os.environ.setdefault(name, "1")
+        context = multiprocessing.get_context("spawn")  # fresh workers read those variables
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
             futures = [pool.submit(run_one, spec) for spec in todo]
             for future in as_completed(futures):
                 keep(future.result())
