@@ -73,7 +73,7 @@ class ScriptedVehicle:
     def _run(self) -> None:
         last_beat = 0.0
         while not self._stop.is_set():
-            if time.monotonic() - last_beat > 0.2 and self._conn.last_address:
+            if time.monotonic() - last_beat > 0.2 and self._conn.clients:
                 last_beat = time.monotonic()
                 self._conn.mav.heartbeat_send(
                     mavlink.MAV_TYPE_QUADROTOR, self.script.autopilot, 0, 0, 0

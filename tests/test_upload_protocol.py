@@ -1,0 +1,89 @@
+"""Mission-protocol cases MissionRawServer never produces, against the scripted vehicle."""
+
+from __future__ import annotations
+
+import pytest
+from scripted_vehicle import Script, ScriptedVehicle, mavlink
+from upload_support import HOME, mission, same_items
+
+from uavplan.errors import LinkTimeoutError, VehicleRejectedError, VerificationError
+from uavplan.link.upload import download_mission, upload_mission
+from uavplan.link.url import parse_url
+from uavplan.mission.item import MAV_FRAME_GLOBAL, MAV_MISSION_TYPE_MISSION, deg_to_e7
+
+
+def _upload(vehicle: ScriptedVehicle, planned, **options):
+    return upload_mission(planned, parse_url(vehicle.url), timeout=10, **options)
+
+
+def test_legacy_mission_request_is_answered_with_mission_item_int():
+    planned = mission(6)
+    with ScriptedVehicle(Script(legacy_requests=True)) as vehicle:
+        _upload(vehicle, planned)
+        assert {name for name, _ in vehicle.script.requests_seen} == {"MISSION_REQUEST"}
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+
+
+def test_out_of_order_and_repeated_requests():
+    planned = mission(8)
+    with ScriptedVehicle(Script(shuffled_requests=True)) as vehicle:
+        _upload(vehicle, planned)
+        asked = [seq for _, seq in vehicle.script.requests_seen]
+        assert asked[:4] == [7, 7, 6, 6]
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+
+
+def test_ardupilot_heartbeat_puts_home_at_seq0():
+    planned = mission(5, firmware="ardupilot")
+    with ScriptedVehicle(Script(autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA)) as vehicle:
+        report = _upload(vehicle, planned)
+        assert report.autopilot == "ardupilot"
+        stored = vehicle.stored[MAV_MISSION_TYPE_MISSION]
+        assert len(stored) == 6
+        assert (stored[0].frame, stored[0].x, stored[0].y) == (
+            MAV_FRAME_GLOBAL, deg_to_e7(HOME.lat), deg_to_e7(HOME.lon))
+        assert same_items(planned.items, download_mission(parse_url(vehicle.url)).items)
+
+
+def test_px4_heartbeat_sends_the_first_item_at_seq0():
+    planned = mission(5, firmware="px4")
+    with ScriptedVehicle(Script(autopilot=mavlink.MAV_AUTOPILOT_PX4)) as vehicle:
+        assert _upload(vehicle, planned).autopilot == "px4"
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+
+
+def test_nack_names_the_result_and_the_item():
+    script = Script(autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, nack_seq=3)
+    with ScriptedVehicle(script) as vehicle, pytest.raises(VehicleRejectedError) as err:
+        _upload(vehicle, mission(6))
+    # seq 3 on an ArduPilot wire is the file's item 2 (seq 0 is home).
+    assert str(err.value) == "vehicle rejected mission item 2: MAV_MISSION_INVALID_PARAM1"
+
+
+def test_a_vehicle_storing_something_else_fails_verification():
+    with ScriptedVehicle(Script(alter_seq=4)) as vehicle, pytest.raises(VerificationError) as err:
+        _upload(vehicle, mission(7))
+    assert "mission item 4 differs" in str(err.value) and "z 11.0" in str(err.value)
+
+
+def test_download_of_an_empty_vehicle_still_acks():
+    with ScriptedVehicle() as vehicle:
+        onboard = download_mission(parse_url(vehicle.url), timeout=10)
+        assert onboard.items == [] and onboard.fence == [] and onboard.rally == []
+        assert vehicle.acks_received == [(mavlink.MAV_MISSION_ACCEPTED, t) for t in (0, 1, 2)]
+
+
+def test_signed_link():
+    key = bytes(range(32))
+    planned = mission(5)
+    with ScriptedVehicle(Script(signing_key=key)) as vehicle:
+        _upload(vehicle, planned, signing_key=key)
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+        assert vehicle.received_signed and all(vehicle.received_signed)
+
+
+def test_wrong_signing_key_finds_no_vehicle():
+    with ScriptedVehicle(Script(signing_key=bytes(32))) as vehicle, \
+            pytest.raises(LinkTimeoutError, match="no vehicle"):
+        upload_mission(mission(3), parse_url(vehicle.url), timeout=1.5,
+                       signing_key=bytes(range(32)))
