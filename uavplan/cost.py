@@ -30,7 +30,7 @@ import numpy as np
 
 PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
-_GRID_ADVANTAGE = 16  # bin zones only if a cell lists at most 1/16 of them on average
+_GRID_ADVANTAGE = 64  # bin zones only if a cell lists at most 1/64 of them on average
 _GRID_MAX_CELLS = 256  # cells along the longer side at most
 
 
@@ -161,19 +161,31 @@ class ZoneGrid:
         side = max(0.5 * float(np.sqrt(extent.prod() / n)), float(extent.max()) / _GRID_MAX_CELLS)
         shape = tuple(int(k) for k in np.ceil(extent / side))
         reach = 0.5 * side
-        low = bounds_min[:2] + side * np.stack(
-            np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij"), axis=-1
-        ).reshape(-1, 2)  # (cells, 2) lower corners
-        gap = np.maximum(low[:, None] - centers[None, :, :2], 0.0)
-        gap += np.maximum(centers[None, :, :2] - (low[:, None] + side), 0.0)
-        listed = (gap**2).sum(axis=2) <= (radii + reach + _PRUNE_SLACK) ** 2  # (cells, n)
-        counts = listed.sum(axis=1)
+        origin = bounds_min[:2].astype(float)
+        # Candidate cells per zone: the cell box around its reach; then the exact cell test.
+        span = (radii + reach + _PRUNE_SLACK)[:, None]
+        first = np.clip(np.floor((centers[:, :2] - span - origin) / side), 0, np.array(shape) - 1)
+        last = np.clip(np.floor((centers[:, :2] + span - origin) / side), 0, np.array(shape) - 1)
+        size = (last - first + 1).astype(np.intp)  # (n, 2) cells along x, y
+        zone = np.repeat(np.arange(n), size.prod(axis=1))
+        offset = np.arange(len(zone)) - np.repeat(np.cumsum(size.prod(axis=1)) - size.prod(axis=1),
+                                                  size.prod(axis=1))
+        ix = first[zone, 0].astype(np.intp) + offset // size[zone, 1]
+        iy = first[zone, 1].astype(np.intp) + offset % size[zone, 1]
+        low = origin + side * np.column_stack([ix, iy])
+        gap = np.maximum(low - centers[zone, :2], 0.0)
+        gap += np.maximum(centers[zone, :2] - (low + side), 0.0)
+        near = (gap**2).sum(axis=1) <= span[zone, 0] ** 2
+        cell, zone = ix[near] * shape[1] + iy[near], zone[near]
+        counts = np.bincount(cell, minlength=shape[0] * shape[1])
         if counts.mean() * _GRID_ADVANTAGE > n:  # exact tests on the lists would cost more
             return None
-        width = int(counts.max())
-        order = np.argsort(~listed, axis=1, kind="stable")[:, :width]
-        zones = np.where(np.take_along_axis(listed, order, axis=1), order, -1)
-        return cls(bounds_min[:2].astype(float), side, shape, reach, zones)
+        order = np.argsort(cell, kind="stable")
+        cell, zone = cell[order], zone[order]
+        rank = np.arange(len(cell)) - (np.cumsum(counts) - counts)[cell]
+        zones = np.full((len(counts), int(counts.max())), -1, dtype=np.intp)
+        zones[cell, rank] = zone
+        return cls(origin, side, shape, reach, zones)
 
     def locate(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Flat cell index (N,) of midpoints (3, N), and whether the cell's list covers them."""
