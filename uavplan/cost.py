@@ -74,11 +74,11 @@ class SwarmCost:
         only for candidate pairs (:meth:`_candidates`); every other pair is
         provably outside its zone and has depth 0.
         """
-        segment, zone = self._candidates(xyz[:, :-1] + 0.5 * steps, 0.5 * lengths[:-1])
-        real = segment % n_samples != n_samples - 1  # drop the steps from one path to the next
-        zone, segment = zone[real], segment[real]
+        mid = xyz[:, :-1] + 0.5 * steps
+        mid[:, n_samples - 1 :: n_samples] = np.nan  # steps from one path to the next: no pairs
+        segment, zone = self._candidates(mid, 0.5 * lengths[:-1])
         d = steps[:, segment]
-        to_center = self.centers.T[:, zone] - xyz[:, segment]
+        to_center = self._centers_by_axis[:, zone] - xyz[:, segment]
         dd = np.maximum(lengths[segment] ** 2, 1e-300)
         t = np.clip(np.einsum("kn,kn->n", to_center, d) / dd, 0.0, 1.0)
         to_center -= t * d
@@ -118,6 +118,11 @@ class SwarmCost:
         rows[5] = half
         zone, segment = np.divmod(np.flatnonzero(self._zone_rows @ rows < 0.0), mid.shape[1])
         return segment, zone
+
+    @cached_property
+    def _centers_by_axis(self) -> np.ndarray:
+        """Zone centres (3, n), contiguous per axis for fast gathers."""
+        return np.ascontiguousarray(self.centers.T)
 
     @cached_property
     def _zone_rows(self) -> np.ndarray:
@@ -189,12 +194,13 @@ class ZoneGrid:
 
     def locate(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Flat cell index (N,) of midpoints (3, N), and whether the cell's list covers them."""
-        index = np.floor((mid[:2] - self.origin[:, None]) / self.cell).astype(np.intp)
+        index = np.floor((mid[:2] - self.origin[:, None]) / self.cell)
         fits = half <= self.reach
-        fits &= (index[0] >= 0) & (index[0] < self.shape[0])
+        fits &= (index[0] >= 0) & (index[0] < self.shape[0])  # False for NaN midpoints
         fits &= (index[1] >= 0) & (index[1] < self.shape[1])
-        cell = np.where(fits, index[0] * self.shape[1] + index[1], 0)
-        return cell, fits
+        index[:, ~fits] = 0.0
+        index = index.astype(np.intp)
+        return index[0] * self.shape[1] + index[1], fits
 
 
 def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
