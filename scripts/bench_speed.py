@@ -1,6 +1,6 @@
 """Speed benchmark: our swarm kernel vs a per-particle loop vs pyswarms, and scaling in NFZ.
 
-Prints, from one process and one run each (seed 1):
+Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
 
 1. Case 10 of the paper (200 particles x 150 iterations, 40 NFZ, planar):
    * ``uavplan``: a full :func:`uavplan.planner.plan` (whole swarm as arrays);
@@ -23,6 +23,7 @@ import argparse
 import cProfile
 import pstats
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,7 @@ from uavplan.pso import VARIANTS, optimise
 from uavplan.scenario import Scenario, load_scenario, parse_scenario
 
 CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"
+REPEATS = 3  # the fast timings are the best of this many runs
 SCALE_COUNTS = (100, 300, 1000)
 SCALE_SIDE = 5000.0  # m
 SCALE_HEIGHT = 150.0  # m
@@ -49,14 +51,15 @@ def main() -> None:
     print(f"case 10: {scenario.planner.particles} particles x {scenario.planner.iterations}"
           f" iterations, {scenario.nfz_count} NFZ, K = {DEFAULT_HANDLES} handles,"
           f" M = {default_samples(scenario)} samples")
-    ours = _timed(lambda: plan(scenario))
-    print(f"  uavplan kernel     {ours:8.3f} s")
+    ours = _timed(lambda: plan(scenario), REPEATS)
+    print(f"  uavplan kernel     {ours:8.3f} s   (best of {REPEATS})")
     if not args.skip_loop:
-        loop = _timed(lambda: per_particle_plan(scenario))
-        print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan")
+        loop = _timed(lambda: per_particle_plan(scenario), 1)
+        print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan  (one run)")
     peer = _pyswarms_time(scenario)
     if peer is not None:
-        print(f"  pyswarms gbest     {peer:8.3f} s   {peer / ours:6.1f}x uavplan")
+        print(f"  pyswarms gbest     {peer:8.3f} s   {peer / ours:6.1f}x uavplan"
+              f"  (best of {REPEATS})")
     if args.profile:
         profiler = cProfile.Profile()
         profiler.runcall(plan, scenario)
@@ -87,7 +90,9 @@ def per_particle_plan(scenario: Scenario) -> float:
     def one_by_one(x: np.ndarray) -> np.ndarray:
         out = np.empty(len(x))
         for i, nodes in enumerate(problem.nodes(x)):
-            tck, _ = splprep(list(nodes[:, axes].T), s=0.2, k=3, quiet=1)
+            with warnings.catch_warnings():  # FITPACK notes when it stops short of fp = s
+                warnings.simplefilter("ignore", RuntimeWarning)
+                tck, _ = splprep(list(nodes[:, axes].T), s=0.2, k=3, quiet=1)
             path = np.repeat(nodes[:1], samples, axis=0)
             path[:, axes] = np.column_stack(splev(u, tck))
             length = np.sqrt((np.diff(path, axis=0) ** 2).sum(axis=1)).sum()
@@ -146,13 +151,17 @@ def _pyswarms_time(scenario: Scenario) -> float | None:
             bounds=(problem.lower, problem.upper))
         optimiser.optimize(problem, iters=settings.iterations, verbose=False)
 
-    return _timed(run)
+    return _timed(run, REPEATS)
 
 
-def _timed(work) -> float:
-    began = time.perf_counter()
-    work()
-    return time.perf_counter() - began
+def _timed(work, repeats: int) -> float:
+    """Shortest wall time (s) of ``repeats`` calls of ``work``."""
+    best = float("inf")
+    for _ in range(repeats):
+        began = time.perf_counter()
+        work()
+        best = min(best, time.perf_counter() - began)
+    return best
 
 
 if __name__ == "__main__":
