@@ -22,18 +22,18 @@ def plan_file(tmp_path):
 def test_no_vehicle_exits_6_within_the_timeout(plan_file, via):
     silent = f"udpout:127.0.0.1:{free_udp_port()}"
     run = uavplan("upload", str(plan_file), "--connect", silent, "--via", via,
-                  "--timeout", "1.5")
+                  "--timeout", "1")
     assert run.code == 6
     assert "no vehicle" in error_line(run)
-    assert run.seconds < 1.5 + 2.0  # the bound plus interpreter start-up
+    assert run.seconds < 1 + 2.0  # the bound plus interpreter start-up
 
 
 def test_link_dying_mid_transfer_exits_6_within_the_timeout(plan_file):
     with SimVehicle() as vehicle, UdpRelay(vehicle.port, cut_after=12) as relay:
-        run = uavplan("upload", str(plan_file), "--connect", relay.url, "--timeout", "4")
+        run = uavplan("upload", str(plan_file), "--connect", relay.url, "--timeout", "3")
     assert run.code == 6
     assert "link timeout" in error_line(run)
-    assert run.seconds < 4 + 2.0
+    assert run.seconds < 3 + 2.0
 
 
 def test_rejected_mission_exits_5_naming_result_and_item(plan_file):

@@ -13,7 +13,6 @@ by hand::
 from __future__ import annotations
 
 import json
-import queue
 import socket
 import subprocess
 import sys
@@ -38,12 +37,21 @@ def free_udp_port() -> int:
 
 
 class SimVehicle:
-    """Supervises the child: start, restart when it died or went deaf, collect reports."""
+    """Supervises the child: start, restart when it died or went deaf, collect reports.
+
+    Every upload the server reports is kept per ``mission_type`` (the server reports
+    fence and rally uploads on the same callback as missions, so reports are told
+    apart by their items' ``mission_type``).
+    """
 
     def __init__(self, port: int = 0) -> None:
         self.port = port
         self._process: subprocess.Popen[str] | None = None
-        self._events: queue.Queue[dict[str, Any]] = queue.Queue()
+        self._ready = threading.Event()
+        self._changed = threading.Condition()
+        self.reports: dict[int, list[tuple[str, list[MissionItem]]]] = {}
+        self.clears: list[int] = []
+        self._taken: dict[int, int] = {}
 
     @property
     def url(self) -> str:
@@ -53,15 +61,14 @@ class SimVehicle:
     def start(self) -> SimVehicle:
         if not self.port:
             self.port = free_udp_port()
-        self._events = queue.Queue()
+        self._ready.clear()
         self._process = subprocess.Popen(
             [sys.executable, "-m", "uavplan.link.sim_vehicle", str(self.port)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
             text=True, bufsize=1,
         )
         threading.Thread(target=self._read, args=(self._process,), daemon=True).start()
-        event = self.next_event(START_TIMEOUT)
-        if event is None or event.get("event") != "ready":
+        if not self._ready.wait(START_TIMEOUT):
             self.stop()
             raise RuntimeError(f"simulated vehicle did not start on port {self.port}")
         return self
@@ -73,6 +80,7 @@ class SimVehicle:
         """A fresh vehicle on a fresh port (the old one may still hold a stuck transfer)."""
         self.stop()
         self.port = 0
+        self.forget()
         return self.start()
 
     def stop(self) -> None:
@@ -94,39 +102,59 @@ class SimVehicle:
         self.stop()
 
     def _read(self, process: subprocess.Popen[str]) -> None:
-        events = self._events
         for line in process.stdout or ():
             try:
-                events.put(json.loads(line))
+                event = json.loads(line)
             except json.JSONDecodeError:
                 continue  # MAVSDK's own prints
-
-    def next_event(self, timeout: float) -> dict[str, Any] | None:
-        try:
-            return self._events.get(timeout=timeout)
-        except queue.Empty:
-            return None
+            if event.get("event") == "ready":
+                self._ready.set()
+            with self._changed:
+                if event.get("event") == "incoming":
+                    items = [MissionItem(**item) for item in event["items"]]
+                    kinds = {item.mission_type for item in items} or {-1}
+                    for kind in kinds:
+                        self.reports.setdefault(kind, []).append((event["result"], items))
+                elif event.get("event") == "clear":
+                    self.clears.append(event["mission_type"])
+                self._changed.notify_all()
 
     def forget(self) -> None:
         """Drop reports received so far."""
-        while self.next_event(0) is not None:
-            pass
+        with self._changed:
+            self.reports.clear()
+            self.clears.clear()
+            self._taken.clear()
 
     def received(self, mission_type: int, timeout: float = 3.0) -> tuple[str, list[MissionItem]]:
-        """The next upload of ``mission_type`` the vehicle reported: (result name, items).
+        """The next complete upload of ``mission_type`` the vehicle reported: (result, items).
 
-        The server reports fence and rally uploads on the same callback as missions,
-        so reports are told apart by their items' ``mission_type``. A result other
-        than ``SUCCESS`` (e.g. ``TIMEOUT``) comes with the partial list it got.
+        Reports of transfers it did not finish (``TIMEOUT`` with the partial list it
+        got, ``BUSY`` for a second MISSION_COUNT during a transfer) are skipped; they
+        stay in :attr:`reports`.
         """
         end = time.monotonic() + timeout
-        while (event := self.next_event(max(0.0, end - time.monotonic()))) is not None:
-            if event.get("event") != "incoming":
-                continue
-            items = [MissionItem(**item) for item in event["items"]]
-            if all(item.mission_type == mission_type for item in items):
-                return event["result"], items
-        raise TimeoutError(f"the vehicle reported no upload of mission_type {mission_type}")
+        with self._changed:
+            while True:
+                reports = self.reports.get(mission_type, [])
+                taken = self._taken.get(mission_type, 0)
+                for index in range(taken, len(reports)):
+                    self._taken[mission_type] = index + 1
+                    if reports[index][0] == "SUCCESS":
+                        return reports[index]
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(
+                        f"the vehicle reported no upload of mission_type {mission_type}")
+                self._changed.wait(left)
+
+    def latest(self, mission_type: int, settle: float = 0.3) -> list[MissionItem] | None:
+        """The last complete upload of ``mission_type`` after ``settle`` s, or ``None``."""
+        time.sleep(settle)
+        with self._changed:
+            done = [items for result, items in self.reports.get(mission_type, [])
+                    if result == "SUCCESS"]
+        return done[-1] if done else None
 
 
 def main(port: int) -> None:

@@ -1,0 +1,36 @@
+"""Uploads through a seeded relay that loses, duplicates, reorders and delays packets.
+
+The vehicle is MAVSDK's MissionRawServer; ``scripts/fault_injection.py`` runs the
+same experiment with 100-item missions and more trials.
+"""
+
+from __future__ import annotations
+
+import pytest
+from upload_support import mission, same_items
+
+from uavplan.errors import UavplanError
+from uavplan.link.relay import Faults, UdpRelay
+from uavplan.link.sim_vehicle import SimVehicle
+from uavplan.link.upload import upload_mission
+from uavplan.link.url import parse_url
+from uavplan.mission.item import MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_MISSION
+
+
+def _bad_link(loss: float) -> Faults:
+    return Faults(loss=loss, duplicate=0.05, reorder=0.1, delay=(0.0, 0.005))
+
+
+@pytest.mark.parametrize(("via", "loss"), [("pymavlink", 0.2), ("mavsdk", 0.1)])
+def test_lossy_link_still_delivers_the_exact_mission(via, loss):
+    planned = mission(8, fence=1)
+    link = _bad_link(loss)
+    with SimVehicle() as vehicle, UdpRelay(vehicle.port, link, link, seed=7) as relay:
+        try:
+            report = upload_mission(planned, parse_url(relay.url), via=via, timeout=40)
+        except UavplanError as err:  # a failure must say so; it must never be silent
+            pytest.fail(f"upload over {loss:.0%} loss failed: {err}")
+        assert report.verified == {"mission": 8, "fence": 1}
+        assert same_items(planned.items, vehicle.latest(MAV_MISSION_TYPE_MISSION))
+        assert same_items(planned.fence, vehicle.latest(MAV_MISSION_TYPE_FENCE))
+        assert relay.stats.dropped["up"] and relay.stats.dropped["down"]
