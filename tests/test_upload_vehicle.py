@@ -7,6 +7,8 @@ stored (it serves MISSION_REQUEST_LIST for each mission_type).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from upload_support import HOME, error_line, mission, same_items, uavplan
 
@@ -140,3 +142,12 @@ def test_large_mission_with_progress(vehicle):
 def test_download_to_an_unknown_format_is_refused(vehicle, tmp_path):
     run = uavplan("download", "--connect", vehicle.url, "-o", str(tmp_path / "x.kml"))
     assert run.code == 2 and "unknown output format" in error_line(run)
+
+
+def test_plan_then_upload_in_one_command(vehicle, tmp_path):
+    scenario = Path(__file__).parents[1] / "missions" / "irchel-park.json"
+    out = tmp_path / "irchel.plan"
+    run = uavplan("plan", str(scenario), "-q", "-o", str(out), "--upload", vehicle.url)
+    assert run.code == 0, run.stderr
+    written = read_mission(out)
+    assert same_items(written.items, vehicle.received(MAV_MISSION_TYPE_MISSION)[1])

@@ -10,6 +10,7 @@ import click
 
 from ..errors import InputError, NoFeasiblePathError
 from ..fileio import write_atomic
+from ..link.url import parse_url
 from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
@@ -17,6 +18,7 @@ from ..planner import PlanResult, plan
 from ..plot import pyplot, save_plan_figure
 from ..scenario import ALGORITHMS, load_scenario
 from .common import progress_bar, report_errors
+from .upload import upload_and_report
 
 OUTPUT_SUFFIXES = (".json", *WRITABLE_SUFFIXES)
 _POSITIVE = click.FloatRange(min=0.0, min_open=True)
@@ -50,11 +52,13 @@ _POSITIVE = click.FloatRange(min=0.0, min_open=True)
               show_default=True, help="Autopilot the mission is for.")
 @click.option("--plot", type=click.Path(dir_okay=False, path_type=Path),
               help="Also draw the plan (top view, altitude profile) to a PNG.")
+@click.option("--upload", "upload_url", metavar="URL",
+              help="Then upload the mission to a vehicle and verify it (see uavplan upload).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @report_errors
 def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
                  end, speed, acceptance_radius, tolerance, max_items, geofence, firmware, plot,
-                 quiet):
+                 quiet, upload_url):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
     A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
@@ -78,6 +82,9 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             f"{output}: unknown output format {output.suffix or '(none)'!r}"
             f" (use {', '.join(OUTPUT_SUFFIXES)})"
         )
+    vehicle_url = parse_url(upload_url) if upload_url else None
+    if vehicle_url is not None and suffix in (None, ".json"):
+        raise InputError("--upload needs a mission output: -o NAME.plan or -o NAME.waypoints")
     if geofence and suffix != ".plan":
         raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
     if plot is not None:
@@ -119,6 +126,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
                 f"wrote {output}: {len(exported.mission.items)} mission items{fence}{clear}",
                 err=True,
             )
+        if vehicle_url is not None:
+            upload_and_report(exported.mission, vehicle_url, quiet=quiet)
 
 
 def summary(result: PlanResult) -> str:
