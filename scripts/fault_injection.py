@@ -68,7 +68,7 @@ def trial(vehicle: SimVehicle, planned: Mission, faults: Faults, seed: int,
         start = time.monotonic()
         try:
             upload_mission(planned, parse_url(relay.url), via=args.via, timeout=args.timeout,
-                           item_copies=args.item_copies)
+                           attempts=args.attempts, item_copies=args.item_copies)
         except UavplanError as err:
             return f"exit {err.exit_code}", time.monotonic() - start, False
         seconds = time.monotonic() - start
@@ -89,6 +89,7 @@ def main() -> int:
     parser.add_argument("--via", choices=("pymavlink", "mavsdk"), default="pymavlink")
     parser.add_argument("--item-copies", type=int, default=1, help="copies per item [1]")
     parser.add_argument("--timeout", type=float, default=120.0, help="per upload, s [120]")
+    parser.add_argument("--attempts", type=int, default=10, help="per upload [10]")
     parser.add_argument("--seed", type=int, default=1, help="first relay seed [1]")
     args = parser.parse_args()
 
@@ -96,9 +97,10 @@ def main() -> int:
     print(f"{args.items}-item mission via {args.via}, item copies {args.item_copies};"
           f" each way: duplicate {args.duplicate:.0%}, reorder {args.reorder:.0%},"
           f" delay 0-{args.max_delay * 1000:g} ms; relay seeds {args.seed}..;"
-          f" vehicle MAVSDK MissionRawServer")
+          f" --timeout {args.timeout:g} --attempts {args.attempts};"
+          f" vehicle MAVSDK MissionRawServer", flush=True)
     print(f"{'loss':>5} {'trials':>6} {'verified':>8} {'failed':>6} {'false ok':>8}"
-          f" {'mean s':>7} {'max s':>6}  failures")
+          f" {'mean s':>7} {'max s':>6}  failures", flush=True)
     false_total = 0
     with SimVehicle() as vehicle:
         for loss in (float(text) for text in args.losses.split(",")):
@@ -115,7 +117,7 @@ def main() -> int:
             false_total += false_ok
             print(f"{loss:>5.0%} {len(outcomes):>6} {len(times):>8} {len(failures):>6}"
                   f" {false_ok:>8} {statistics.mean(times) if times else 0:>7.1f}"
-                  f" {max(times, default=0):>6.1f}  {', '.join(failures) or '-'}")
+                  f" {max(times, default=0):>6.1f}  {', '.join(failures) or '-'}", flush=True)
         dead_timeout = 5.0
         with UdpRelay(vehicle.port, cut_after=40) as relay:
             start = time.monotonic()

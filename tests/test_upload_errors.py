@@ -30,10 +30,10 @@ def test_no_vehicle_exits_6_within_the_timeout(plan_file, via):
 
 def test_link_dying_mid_transfer_exits_6_within_the_timeout(plan_file):
     with SimVehicle() as vehicle, UdpRelay(vehicle.port, cut_after=12) as relay:
-        run = uavplan("upload", str(plan_file), "--connect", relay.url, "--timeout", "3")
+        run = uavplan("upload", str(plan_file), "--connect", relay.url, "--timeout", "2")
     assert run.code == 6
     assert "link timeout" in error_line(run)
-    assert run.seconds < 3 + 2.0
+    assert run.seconds < 2 + 2.0
 
 
 def test_rejected_mission_exits_5_naming_result_and_item(plan_file):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from scripted_vehicle import Script, ScriptedVehicle, mavlink
 from upload_support import HOME, mission, same_items
@@ -70,6 +72,9 @@ def test_download_of_an_empty_vehicle_still_acks():
     with ScriptedVehicle() as vehicle:
         onboard = download_mission(parse_url(vehicle.url), timeout=10)
         assert onboard.items == [] and onboard.fence == [] and onboard.rally == []
+        end = time.monotonic() + 2.0  # the vehicle thread reads the last ACK after we sent it
+        while len(vehicle.acks_received) < 3 and time.monotonic() < end:
+            time.sleep(0.01)
         assert vehicle.acks_received == [(mavlink.MAV_MISSION_ACCEPTED, t) for t in (0, 1, 2)]
 
 

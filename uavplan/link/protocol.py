@@ -23,6 +23,9 @@ from .connection import MavlinkLink, mavlink
 STEP_TIMEOUT = 1.5  # s: waiting for MISSION_COUNT, the first request or an ACK
 ITEM_TIMEOUT = 0.25  # s: waiting for the next item or request
 MAX_RETRIES = 5
+SILENT_VEHICLE_RETRIES = 2  # upload: a vehicle re-requests by itself; silence this long = gone
+PROBE_AFTER = 2  # download: unanswered retries of an item before stepping back
+MAX_PROBES = 6  # download: steps back (1, 2, 4 … 32 items) before giving up
 
 KIND = {
     MAV_MISSION_TYPE_MISSION: "mission",
@@ -86,8 +89,10 @@ class MissionProtocol:
             msg = link.recv({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}, STEP_TIMEOUT)
             if msg is None:
                 retries += 1
-                if retries > MAX_RETRIES or link.deadline.expired():
+                if retries > SILENT_VEHICLE_RETRIES or link.deadline.expired():
                     self._cancel(mission_type)
+                    if link.deadline.expired():
+                        raise LinkTimeoutError(self._out_of_time(kind))
                     if highest == count - 1:
                         raise AckLostError(
                             f"link timeout: the vehicle did not acknowledge the {kind} upload"
@@ -141,43 +146,54 @@ class MissionProtocol:
         """The vehicle's ``mission_type`` list, wire numbering (seq 0..n-1).
 
         Requests items in sequence, keeps duplicates and out-of-order items it gets,
-        and always ends with ``MISSION_ACK`` (also for a count of 0).
+        and always ends with ``MISSION_ACK`` (also for a count of 0). When the vehicle
+        ignores an item's request twice, earlier items are requested (1, 2, 4 … back):
+        a vehicle whose transfer state went back — MissionRawServer does after a late
+        duplicate request — answers those, and the download walks on from there.
         """
         kind = KIND[mission_type]
         count = self._request_count(mission_type, kind)
         received: dict[int, MissionItem] = {}
-        wanted = 0
-        retries = 0
+        cursor = 0  # the item requested now; advances when the vehicle answers it
+        asked = cursor
+        retries = probes = 0
         if count:
-            self._request_item(wanted, mission_type)
+            self._request_item(cursor, mission_type)
         while len(received) < count:
             msg = self.link.recv({"MISSION_ITEM_INT", "MISSION_ACK"}, ITEM_TIMEOUT)
             if msg is None:
                 retries += 1
-                if retries > MAX_RETRIES or self.link.deadline.expired():
+                if retries > PROBE_AFTER:
+                    probes += 1
+                    asked = max(0, cursor - 2 ** (probes - 1))
+                if self.link.deadline.expired() or probes > MAX_PROBES or (probes and cursor == 0):
                     self._cancel(mission_type)
+                    if self.link.deadline.expired():
+                        raise LinkTimeoutError(self._out_of_time(kind))
                     raise LinkTimeoutError(
-                        f"link timeout: {kind} item {wanted} of {count} did not arrive"
-                        f" after {MAX_RETRIES} retries"
+                        f"link timeout: {kind} item {cursor} of {count} did not arrive"
+                        f" after {retries} requests"
                     )
-                self._request_item(wanted, mission_type)
+                self._request_item(asked, mission_type)
                 continue
             if msg.mission_type != mission_type:
                 continue
             if msg.get_type() == "MISSION_ACK":
-                if msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                    raise VehicleRejectedError(
-                        f"vehicle refused to send {kind} item {wanted}: {result_name(msg.type)}"
-                    )
-                continue
+                if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                    continue
+                if probes:
+                    continue  # an answer to a probe, not to the download
+                raise VehicleRejectedError(
+                    f"vehicle refused to send {kind} item {cursor}: {result_name(msg.type)}"
+                )
             if 0 <= msg.seq < count and msg.seq not in received:
                 received[msg.seq] = item_from_message(msg)
                 if progress is not None:
                     progress(len(received), count)
-            if wanted in received and len(received) < count:
-                wanted = min(set(range(count)) - received.keys())
-                retries = 0
-                self._request_item(wanted, mission_type)
+            if msg.seq == asked and len(received) < count:
+                cursor = asked = msg.seq + 1
+                retries = probes = 0
+                self._request_item(cursor, mission_type)
         self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
         return [received[seq] for seq in range(count)]
 
@@ -242,6 +258,10 @@ class MissionProtocol:
 
     def _cancel(self, mission_type: int) -> None:
         self._ack(mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED)
+
+    def _out_of_time(self, kind: str) -> str:
+        return (f"link timeout: gave up after {self.link.deadline.seconds:g} s"
+                f" (--timeout) during the {kind} transfer")
 
     @staticmethod
     def _silence(kind: str, last_seq: int | None, count: int, first_index: int) -> str:
