@@ -32,6 +32,7 @@ def render(records: list[Record], meta: dict[str, Any], figures: list[str]) -> s
             continue
         label = "planar, as in the paper" if dims == "2d" else "3D twins"
         out += _cost_table(groups, names, label) + [""]
+        out += _median_table(groups, names, label) + [""]
         out += _diversity_table(groups, names, label) + [""]
         out += _feasibility_time_table(groups, names, label, algorithms) + [""]
         if algorithms & set(SWARM_PEERS + PLANNER_PEERS):
@@ -98,6 +99,23 @@ def _cost_table(groups, names, label) -> list[str]:
             f" {first['particles']} × {first['iterations']} | " + " | ".join(shown)
             + f" | {tests[0]} | {tests[1]} | {', '.join(counts)} |"
         )
+    return head + rows
+
+
+def _median_table(groups, names, label) -> list[str]:
+    head = [
+        f"Median best cost ({label}): the typical run, insensitive to the few runs that end"
+        " infeasible with a large penalty.", "",
+        "| case | c-PSO | w-PSO | n-PSO |", "|---|---|---|---|",
+    ]
+    rows = []
+    for name in names:
+        cells = {a: summarise(groups[name, a]).cost_median for a in SWARMS if (name, a) in groups}
+        if not cells:
+            continue
+        best = min(cells, key=cells.get)
+        shown = [_bold(f"{cells[a]:.3f}", a == best) if a in cells else "—" for a in SWARMS]
+        rows.append(f"| {name} | " + " | ".join(shown) + " |")
     return head + rows
 
 

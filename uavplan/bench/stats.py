@@ -20,6 +20,7 @@ class Cell:
     runs: int
     cost_mean: float
     cost_std: float
+    cost_median: float
     length_mean: float
     feasible_rate: float
     time_mean: float
@@ -42,6 +43,7 @@ def summarise(runs: list[Record]) -> Cell:
         runs=len(runs),
         cost_mean=_mean(cost),
         cost_std=float(np.nanstd(cost, ddof=1)) if np.sum(~np.isnan(cost)) > 1 else 0.0,
+        cost_median=float(np.nanmedian(cost)) if np.any(~np.isnan(cost)) else math.nan,
         length_mean=_mean(np.array([r["length"] for r in runs], float)),
         feasible_rate=float(np.mean([r["feasible"] for r in runs])),
         time_mean=float(np.mean([r["wall_time"] for r in runs])),
