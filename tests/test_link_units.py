@@ -28,6 +28,7 @@ from uavplan.mission.item import (
     ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14550", "udpout://127.0.0.1:14550"),
     ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760", "tcpout://127.0.0.1:5760"),
     ("udpin://0.0.0.0:14540", "udpin:0.0.0.0:14540", "udpin://0.0.0.0:14540"),
+    ("tcpout://10.0.0.2:5760", "tcp:10.0.0.2:5760", "tcpout://10.0.0.2:5760"),
     ("/dev/ttyUSB0", "/dev/ttyUSB0", "serial:///dev/ttyUSB0:921600"),
     ("serial:///dev/ttyACM0:115200", "/dev/ttyACM0", "serial:///dev/ttyACM0:115200"),
 ])

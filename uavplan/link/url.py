@@ -7,7 +7,8 @@ Accepted forms::
     tcp:HOST:PORT       connect to a TCP server (e.g. SITL on tcp:127.0.0.1:5760)
     /dev/ttyUSB0        a serial device; the baud rate comes from ``--baud``
 
-MAVSDK-style ``udpin://``, ``udpout://``, ``tcp://`` and ``serial://`` are accepted too.
+MAVSDK-style ``udpin://``, ``udpout://``, ``tcpout://`` (or ``tcp://``) and
+``serial://DEVICE:BAUD`` are accepted too.
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ def parse_url(text: str, baud: int = 57600) -> LinkUrl:
     scheme, sep, rest = raw.partition(":")
     if sep and rest.startswith("//"):
         rest = rest[2:]
+        scheme = {"tcpout": "tcp"}.get(scheme, scheme)
     if scheme == "serial" and sep:
         device, _, rate = rest.rpartition(":")
         return _serial(device or rest, int(rate) if rate.isdigit() and device else baud, raw)
