@@ -2,9 +2,10 @@
 
 Follows https://mavlink.io/en/services/mission.html for each ``mission_type``
 (mission, fence, rally). Timeouts and retries are the spec's: 1.5 s for the first
-answer of a transfer, 250 ms per item, at most 5 retries of a step; a transfer that
-fails is cancelled with ``MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED)`` so the
-vehicle does not wait for it.
+answer of a transfer (resent at most 5 times), 250 ms per item on download (at most 5
+re-requests); on upload the vehicle drives the re-requests, so two silent 1.5 s
+periods mean it gave up. A transfer that fails is cancelled with
+``MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED)`` so the vehicle does not wait for it.
 """
 
 from __future__ import annotations
