@@ -24,15 +24,15 @@ def missions(tmp_path: Path) -> Path:
     return folder
 
 
-def _bench(missions: Path, out: Path, *extra: str):
+def _bench(missions: Path, out: Path, *extra: str, jobs: int = 1):
     args = ["bench", "--missions", str(missions), "--out", str(out), "--cases", "1",
-            "--seeds", "2", "--particles", "20", "--iterations", "8", "--jobs", "1", *extra]
+            "--seeds", "2", "--particles", "20", "--iterations", "8", "--jobs", str(jobs), *extra]
     return CliRunner().invoke(main, args)
 
 
 def test_bench_writes_report_figures_and_sane_numbers(missions, tmp_path):
     out = tmp_path / "report"
-    result = _bench(missions, out)
+    result = _bench(missions, out, jobs=2)  # through the process pool
     assert result.exit_code == 0, result.output
     report = (out / "report.md").read_text()
     for heading in ("Table 2 analogue", "Table 3 analogue", "Feasibility rate", "Findings"):

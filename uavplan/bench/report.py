@@ -168,7 +168,8 @@ def _feasibility_time_table(groups, names, label, algorithms) -> list[str]:
         )
     return head + rows + [
         "", "Feasible: the final path clears every NFZ by the scenario's clearance and stays"
-        " in the bounds (swarms: the smoothed output path; OMPL: an exact solution).",
+        " in the bounds (our swarms: the smoothed output path; pyswarms: the interpolating"
+        " spline through its best handles; OMPL: an exact solution).",
     ]
 
 
