@@ -19,6 +19,12 @@ distance, M the number of samples and beta = 100. A segment through a zone's
 centre costs beta * L0 / M, so a path that dives through a zone costs many times
 its own length: a violating path never beats a clear one. Scaling by L0 / M keeps
 the penalty in metres and independent of M. The bounds term counts samples.
+
+Evaluation is exact but pruned: a zone can only touch a segment whose midpoint
+is within R_i + half the segment's length of its centre. That test runs for all
+pairs as one matrix product (or, with many zones, against the zones an x-y grid
+lists for the midpoint's cell), and only the surviving pairs get the exact
+distance; every other pair has depth 0.
 """
 
 from __future__ import annotations
