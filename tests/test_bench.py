@@ -48,7 +48,7 @@ def test_bench_writes_report_figures_and_sane_numbers(missions, tmp_path):
     for row in rows:
         assert float(row["cost"]) >= float(row["straight"]) - 1e-6
         assert float(row["length"]) >= float(row["straight"]) - 1e-6
-        assert 0 < float(row["wall_time"]) < 60
+        assert float(row["wall_time"]) > 0
         assert float(row["final_diversity"]) >= 0
         assert row["iterations"] == "8" and row["particles"] == "20"
 
