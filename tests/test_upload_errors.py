@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 from scripted_vehicle import Script, ScriptedVehicle
-from upload_support import error_line, mission, uavplan
+from upload_support import error_line, mission, uavplan, uavplan_here
 
 from uavplan.link.relay import UdpRelay
 from uavplan.link.sim_vehicle import SimVehicle, free_udp_port
@@ -38,7 +38,7 @@ def test_link_dying_mid_transfer_exits_6_within_the_timeout(plan_file):
 
 def test_rejected_mission_exits_5_naming_result_and_item(plan_file):
     with ScriptedVehicle(Script(nack_seq=5)) as vehicle:
-        run = uavplan("upload", str(plan_file), "--connect", vehicle.url, "--timeout", "5")
+        run = uavplan_here("upload", str(plan_file), "--connect", vehicle.url, "--timeout", "5")
     assert run.code == 5
     assert error_line(run) == (
         "uavplan: error: vehicle rejected mission item 5: MAV_MISSION_INVALID_PARAM1")
@@ -46,7 +46,7 @@ def test_rejected_mission_exits_5_naming_result_and_item(plan_file):
 
 def test_mismatch_exits_7_naming_the_first_differing_item(plan_file):
     with ScriptedVehicle(Script(alter_seq=2)) as vehicle:
-        run = uavplan("upload", str(plan_file), "--connect", vehicle.url, "--timeout", "5")
+        run = uavplan_here("upload", str(plan_file), "--connect", vehicle.url, "--timeout", "5")
     assert run.code == 7
     assert "verification failed: mission item 2 differs" in error_line(run)
     assert "uploaded and verified" not in run.stdout
@@ -54,30 +54,30 @@ def test_mismatch_exits_7_naming_the_first_differing_item(plan_file):
 
 @pytest.mark.parametrize("url", ["udpout:127.0.0.1", "udp:1.2.3.4:x", "http://drone", "tcp:"])
 def test_malformed_url_exits_2(plan_file, url):
-    run = uavplan("upload", str(plan_file), "--connect", url)
+    run = uavplan_here("upload", str(plan_file), "--connect", url)
     assert run.code == 2
     assert "malformed connection URL" in error_line(run)
 
 
 def test_unreadable_mission_file_exits_2(tmp_path):
-    missing = uavplan("upload", str(tmp_path / "none.plan"), "--connect", "udpout:127.0.0.1:9")
+    missing = uavplan_here("upload", str(tmp_path / "none.plan"), "--connect", "udpout:127.0.0.1:9")
     assert missing.code == 2 and "cannot read mission" in error_line(missing)
     broken = tmp_path / "broken.plan"
     broken.write_text("{not json")
-    run = uavplan("upload", str(broken), "--connect", "udpout:127.0.0.1:9")
+    run = uavplan_here("upload", str(broken), "--connect", "udpout:127.0.0.1:9")
     assert run.code == 2 and str(broken) in error_line(run)
     other = tmp_path / "route.kml"
     other.write_text("<kml/>")
-    run = uavplan("upload", str(other), "--connect", "udpout:127.0.0.1:9")
+    run = uavplan_here("upload", str(other), "--connect", "udpout:127.0.0.1:9")
     assert run.code == 2 and error_line(run)
 
 
 def test_bad_signing_key_exits_2(plan_file, tmp_path):
     key = tmp_path / "short.key"
     key.write_text("0123")
-    run = uavplan("upload", str(plan_file), "--connect", "udpout:127.0.0.1:9",
+    run = uavplan_here("upload", str(plan_file), "--connect", "udpout:127.0.0.1:9",
                   "--signing-key", str(key))
     assert run.code == 2 and "64 hex digits" in error_line(run)
-    run = uavplan("upload", str(plan_file), "--connect", "udpout:127.0.0.1:9", "--via",
+    run = uavplan_here("upload", str(plan_file), "--connect", "udpout:127.0.0.1:9", "--via",
                   "mavsdk", "--signing-key", str(tmp_path / "none.key"))
     assert run.code == 2 and error_line(run)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from upload_support import HOME, error_line, mission, same_items, uavplan
+from upload_support import HOME, error_line, mission, same_items, uavplan, uavplan_here
 
 from uavplan.link.sim_vehicle import SimVehicle
 from uavplan.link.upload import download_mission, upload_mission
@@ -139,8 +139,9 @@ def test_large_mission_with_progress(vehicle):
     assert same_items(planned.items, vehicle.received(MAV_MISSION_TYPE_MISSION)[1])
 
 
-def test_download_to_an_unknown_format_is_refused(vehicle, tmp_path):
-    run = uavplan("download", "--connect", vehicle.url, "-o", str(tmp_path / "x.kml"))
+def test_download_to_an_unknown_format_is_refused(tmp_path):
+    run = uavplan_here("download", "--connect", "udpout:127.0.0.1:9", "-o",
+                       str(tmp_path / "x.kml"))
     assert run.code == 2 and "unknown output format" in error_line(run)
 
 

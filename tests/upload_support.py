@@ -8,6 +8,9 @@ import sys
 import time
 from dataclasses import dataclass
 
+from click.testing import CliRunner
+
+from uavplan.cli import main
 from uavplan.mission.item import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
@@ -88,6 +91,13 @@ def uavplan(*args: str, timeout: float = 60.0) -> Run:
     done = subprocess.run([sys.executable, "-c", CLI, *args], capture_output=True,
                           text=True, timeout=timeout)
     return Run(done.returncode, done.stdout, done.stderr, time.monotonic() - start)
+
+
+def uavplan_here(*args: str) -> Run:
+    """Run the ``uavplan`` CLI in this process (for input errors: no start-up cost)."""
+    start = time.monotonic()
+    result = CliRunner().invoke(main, list(args))
+    return Run(result.exit_code, result.stdout, result.stderr, time.monotonic() - start)
 
 
 def error_line(run: Run) -> str:
