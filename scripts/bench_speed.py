@@ -9,7 +9,8 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
      it and computes the same cost (length + depth penalty on exact segment
      distances) particle by particle, as a straightforward Python port of the
      paper would;
-   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planner.PathProblem`.
+   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planner.PathProblem`;
+   * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core.
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
    planned with the default settings (n-PSO, 100 x 100), and how time grows.
 
@@ -53,6 +54,10 @@ def main() -> None:
           f" M = {default_samples(scenario)} samples")
     ours = _timed(lambda: plan(scenario), REPEATS)
     print(f"  uavplan kernel     {ours:8.3f} s   (best of {REPEATS})")
+    variants = {a: _timed(lambda a=a: plan(scenario, algorithm=a), REPEATS)
+                for a in ("cpso", "wpso")}
+    others = ", ".join(f"{a} {t:.3f} s" for a, t in variants.items())
+    print(f"  same kernel, other variants: {others}; n-PSO / w-PSO {ours / variants['wpso']:.2f}")
     if not args.skip_loop:
         loop = _timed(lambda: per_particle_plan(scenario), 1)
         print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan  (one run)")
