@@ -43,15 +43,17 @@ class Script:
 class ScriptedVehicle:
     """System 1, component 1 on ``udpin:127.0.0.1:PORT``; stores lists per mission_type."""
 
-    def __init__(self, script: Script | None = None) -> None:
+    def __init__(self, script: Script | None = None, device: str | None = None) -> None:
+        """``device`` is a pymavlink device (``udpout:…``, ``tcpin:…``); default udpin."""
         self.script = script or Script()
         self.port = free_udp_port()
         self.stored: dict[int, list[MissionItem]] = {0: [], 1: [], 2: []}
         self.received_signed: list[bool] = []
         self.acks_received: list[tuple[int, int]] = []  # (result, mission_type)
         self._conn = mavutil.mavlink_connection(
-            f"udpin:127.0.0.1:{self.port}", source_system=1, source_component=1
+            device or f"udpin:127.0.0.1:{self.port}", source_system=1, source_component=1
         )
+        self._kind = (device or "udpin").split(":")[0]
         if self.script.signing_key is not None:
             self._conn.setup_signing(self.script.signing_key, sign_outgoing=True)
         self._stop = threading.Event()
@@ -73,7 +75,7 @@ class ScriptedVehicle:
     def _run(self) -> None:
         last_beat = 0.0
         while not self._stop.is_set():
-            if time.monotonic() - last_beat > 0.2 and self._conn.clients:
+            if time.monotonic() - last_beat > 0.2 and self._peer_known():
                 last_beat = time.monotonic()
                 self._conn.mav.heartbeat_send(
                     mavlink.MAV_TYPE_QUADROTOR, self.script.autopilot, 0, 0, 0
@@ -90,6 +92,14 @@ class ScriptedVehicle:
             elif kind == "MISSION_CLEAR_ALL":
                 self.stored[msg.mission_type] = []
                 self._ack(mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)
+
+    def _peer_known(self) -> bool:
+        """A listening vehicle talks once the ground station has; others right away."""
+        if self._kind == "udpin":
+            return bool(self._conn.clients)
+        if self._kind == "tcpin":
+            return self._conn.port is not None
+        return True
 
     def _ack(self, result: int, mission_type: int) -> None:
         self._conn.mav.mission_ack_send(255, 190, result, mission_type)

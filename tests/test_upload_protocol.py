@@ -9,9 +9,18 @@ from scripted_vehicle import Script, ScriptedVehicle, mavlink
 from upload_support import HOME, mission, same_items
 
 from uavplan.errors import LinkTimeoutError, VehicleRejectedError, VerificationError
+from uavplan.link.connection import MavlinkLink
+from uavplan.link.deadline import Deadline
+from uavplan.link.protocol import MissionProtocol
+from uavplan.link.sim_vehicle import free_udp_port
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
-from uavplan.mission.item import MAV_FRAME_GLOBAL, MAV_MISSION_TYPE_MISSION, deg_to_e7
+from uavplan.mission.item import (
+    MAV_FRAME_GLOBAL,
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+    deg_to_e7,
+)
 
 
 def _upload(vehicle: ScriptedVehicle, planned, **options):
@@ -92,3 +101,33 @@ def test_wrong_signing_key_finds_no_vehicle():
             pytest.raises(LinkTimeoutError, match="no vehicle"):
         upload_mission(mission(3), parse_url(vehicle.url), timeout=1.5,
                        signing_key=bytes(range(32)))
+
+
+def test_udpin_url_waits_for_a_vehicle_that_calls_in():
+    port = free_udp_port()
+    planned = mission(4)
+    with ScriptedVehicle(device=f"udpout:127.0.0.1:{port}") as vehicle:
+        upload_mission(planned, parse_url(f"udpin:127.0.0.1:{port}"), timeout=10)
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+
+
+def test_tcp_url():
+    port = free_udp_port()  # free for UDP; TCP on the same number is almost surely free
+    planned = mission(4)
+    with ScriptedVehicle(device=f"tcpin:127.0.0.1:{port}") as vehicle:
+        upload_mission(planned, parse_url(f"tcp:127.0.0.1:{port}"), timeout=10)
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+
+
+def test_clear_all_per_mission_type():
+    planned = mission(4, fence=2)
+    with ScriptedVehicle() as vehicle:
+        upload_mission(planned, parse_url(vehicle.url), timeout=10)
+        link = MavlinkLink(parse_url(vehicle.url), Deadline(10))
+        try:
+            link.wait_vehicle()
+            MissionProtocol(link).clear(MAV_MISSION_TYPE_FENCE)
+        finally:
+            link.close()
+        assert vehicle.stored[MAV_MISSION_TYPE_FENCE] == []
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])

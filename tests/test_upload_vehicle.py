@@ -152,3 +152,9 @@ def test_plan_then_upload_in_one_command(vehicle, tmp_path):
     assert run.code == 0, run.stderr
     written = read_mission(out)
     assert same_items(written.items, vehicle.received(MAV_MISSION_TYPE_MISSION)[1])
+
+
+def test_item_copies_still_store_each_item_once(vehicle):
+    planned = mission(20)
+    upload_mission(planned, parse_url(vehicle.url), item_copies=2)
+    assert same_items(planned.items, vehicle.received(MAV_MISSION_TYPE_MISSION)[1])
