@@ -37,10 +37,17 @@ def server():
 
 @pytest.fixture
 def vehicle(server):
+    """The module's server, alive and with no reports; restarted after a test left a
+    transfer unfinished (a TIMEOUT or BUSY report), since the server can then stop
+    answering."""
     if not server.alive():
         server.restart()
     server.forget()
-    return server
+    yield server
+    unfinished = any(result != "SUCCESS" for reports in server.reports.values()
+                     for result, _ in reports)
+    if unfinished or not server.alive():
+        server.restart()
 
 
 @pytest.fixture
