@@ -110,7 +110,7 @@ class MavsdkMissions:
         if result == MissionRawResult.NO_MISSION_AVAILABLE:
             return []
         self._check(result, f"{KIND[mission_type]} download")
-        items = [from_raw(raw, mission_type) for raw in raw_items]
+        items = [from_raw(raw) for raw in raw_items]
         if progress is not None:
             progress(len(items), len(items))
         return items
@@ -161,11 +161,11 @@ def to_raw(item: MissionItem) -> RawItem:
     )
 
 
-def from_raw(raw: RawItem, mission_type: int) -> MissionItem:
-    """MAVSDK's item back as a :class:`MissionItem` of ``mission_type``."""
+def from_raw(raw: RawItem) -> MissionItem:
+    """MAVSDK's item back as a :class:`MissionItem`."""
     return MissionItem(
         seq=raw.seq, frame=raw.frame, command=raw.command, current=raw.current,
         autocontinue=raw.autocontinue, param1=raw.param1, param2=raw.param2,
         param3=raw.param3, param4=raw.param4, x=raw.x, y=raw.y, z=raw.z,
-        mission_type=raw.mission_type if raw.mission_type else mission_type,
+        mission_type=raw.mission_type,
     )
