@@ -24,7 +24,6 @@ message names the file, the field and the fault.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -32,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ScenarioError
+from .jsonfields import FieldReader, kind
 
 ALGORITHMS = ("npso", "wpso", "cpso")
 
@@ -136,7 +136,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     """Validate a decoded scenario dict; see the module docstring for the format."""
     v = _Validator(source)
     if not isinstance(data, dict):
-        v.fail("", f"expected a JSON object, got {_kind(data)}")
+        v.fail("", f"expected a JSON object, got {kind(data)}")
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         v.fail(unknown[0], "unknown key")
@@ -146,7 +146,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
 
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
-        v.fail("name", f"expected a string, got {_kind(name)}")
+        v.fail("name", f"expected a string, got {kind(name)}")
 
     origin = v.obj(data["origin"], "origin", required=("lat", "lon", "alt"))
     lat = v.number(origin["lat"], "origin.lat")
@@ -172,7 +172,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
 
     nfz = data.get("nfz", [])
     if not isinstance(nfz, list):
-        v.fail("nfz", f"expected a list, got {_kind(nfz)}")
+        v.fail("nfz", f"expected a list, got {kind(nfz)}")
     centers = np.zeros((len(nfz), 3))
     radii = np.zeros(len(nfz))
     for i, zone in enumerate(nfz):
@@ -237,50 +237,27 @@ def _check_planner(settings: PlannerSettings, source: str) -> None:
         if value is None and key in ("handles", "samples"):
             continue
         if not isinstance(value, int) or isinstance(value, bool):
-            v.fail(f"planner.{key}", f"expected an integer, got {_kind(value)}")
+            v.fail(f"planner.{key}", f"expected an integer, got {kind(value)}")
         if value < low:
             v.fail(f"planner.{key}", f"must be >= {low} (got {value})")
     if not isinstance(settings.seed, int) or isinstance(settings.seed, bool):
-        v.fail("planner.seed", f"expected an integer, got {_kind(settings.seed)}")
+        v.fail("planner.seed", f"expected an integer, got {kind(settings.seed)}")
 
 
-class _Validator:
-    """Turns type faults into ScenarioError messages naming file and field."""
+class _Validator(FieldReader):
+    """The scenario schema on top of :class:`FieldReader`: finite numbers, 3-vectors."""
 
     def __init__(self, source: str):
-        self.source = source
+        super().__init__(source, ScenarioError)
 
-    def fail(self, where: str, message: str) -> None:
-        prefix = f"{self.source}: {where}: " if where else f"{self.source}: "
-        raise ScenarioError(prefix + message)
-
-    def number(self, value: Any, where: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(where, f"expected a number, got {_kind(value)}")
-        if not math.isfinite(value):
-            self.fail(where, f"expected a finite number, got {value}")
-        return float(value)
+    def number(self, value: Any, where: str, nullable: bool = False,
+               finite: bool = True) -> float:
+        """A finite number: scenarios hold no NaN or infinity."""
+        return super().number(value, where, nullable, finite)
 
     def vec3(self, value: Any, where: str) -> np.ndarray:
-        if not isinstance(value, list) or len(value) != 3:
-            got = f"a list of {len(value)}" if isinstance(value, list) else _kind(value)
-            self.fail(where, f"expected a list of 3 numbers [x, y, z], got {got}")
-        return np.array([self.number(x, f"{where}[{i}]") for i, x in enumerate(value)])
-
-    def obj(self, value: Any, where: str, required: tuple[str, ...]) -> dict:
-        if not isinstance(value, dict):
-            self.fail(where, f"expected an object, got {_kind(value)}")
-        for key in required:
-            if key not in value:
-                self.fail(f"{where}.{key}", "missing required key")
-        return value
-
-
-def _kind(value: Any) -> str:
-    names = {dict: "an object", list: "a list", str: "a string", bool: "a boolean"}
-    if value is None:
-        return "null"
-    return names.get(type(value), f"{type(value).__name__} {value!r}")
+        """[x, y, z] in metres."""
+        return np.array(self.numbers(value, where, 3, finite=True))
 
 
 def _fmt(p: np.ndarray) -> str:

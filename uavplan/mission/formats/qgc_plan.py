@@ -18,6 +18,7 @@ import json
 import math
 from typing import Any
 
+from ...jsonfields import FieldReader, kind
 from ..item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
@@ -156,53 +157,21 @@ def _fence_json(fence: list[MissionItem]) -> dict[str, list]:
     return {"circles": circles, "polygons": polygons}
 
 
-class _Reader:
-    """Typed access to decoded JSON; faults name the file and the key path."""
+class _Reader(FieldReader):
+    """The ``.plan`` schema on top of :class:`FieldReader`; faults are MissionFileError."""
 
     def __init__(self, source: str):
-        self.source = source
-
-    def fail(self, where: str, message: str) -> None:
-        prefix = f"{self.source}: {where}: " if where else f"{self.source}: "
-        raise MissionFileError(prefix + message)
-
-    def obj(self, value: Any, where: str) -> dict:
-        if not isinstance(value, dict):
-            self.fail(where, f"expected an object, got {_kind(value)}")
-        return value
-
-    def key(self, data: dict, key: str, where: str) -> Any:
-        if key not in data:
-            self.fail(f"{where}.{key}" if where else key, "missing required key")
-        return data[key]
-
-    def number(self, value: Any, where: str, nullable: bool = False) -> float:
-        if value is None and nullable:
-            return math.nan
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(where, f"expected a number, got {_kind(value)}")
-        return float(value)
-
-    def integer(self, value: Any, where: str) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(where, f"expected an integer, got {_kind(value)}")
-        return value
-
-    def numbers(self, value: Any, where: str, count: int, nullable: bool = False) -> list[float]:
-        if not isinstance(value, list) or len(value) != count:
-            got = f"a list of {len(value)}" if isinstance(value, list) else _kind(value)
-            self.fail(where, f"expected a list of {count} numbers, got {got}")
-        return [self.number(v, f"{where}[{i}]", nullable) for i, v in enumerate(value)]
+        super().__init__(source, MissionFileError)
 
     def item(self, raw: Any, where: str, seq: int) -> MissionItem:
         raw = self.obj(raw, where)
-        kind = self.key(raw, "type", where)
-        if kind != "SimpleItem":
-            self.fail(f"{where}.type", f"{kind!r} items are not supported (SimpleItem only)")
+        item_type = self.key(raw, "type", where)
+        if item_type != "SimpleItem":
+            self.fail(f"{where}.type", f"{item_type!r} items are not supported (SimpleItem only)")
         params = self.numbers(self.key(raw, "params", where), f"{where}.params", 7, True)
         auto = self.key(raw, "autoContinue", where)
         if not isinstance(auto, bool):
-            self.fail(f"{where}.autoContinue", f"expected true or false, got {_kind(auto)}")
+            self.fail(f"{where}.autoContinue", f"expected true or false, got {kind(auto)}")
         lat, lon = self.coordinate(params[4:6], f"{where}.params")
         return MissionItem(
             seq=seq,
@@ -269,18 +238,12 @@ class _Reader:
     def list(self, data: dict, key: str, where: str) -> list:
         value = data.get(key, [])
         if not isinstance(value, list):
-            self.fail(f"{where}.{key}", f"expected a list, got {_kind(value)}")
+            self.fail(f"{where}.{key}", f"expected a list, got {kind(value)}")
         return value
 
     def flag(self, raw: dict, where: str) -> bool:
         value = self.key(raw, "inclusion", where)
         if not isinstance(value, bool):
-            self.fail(f"{where}.inclusion", f"expected true or false, got {_kind(value)}")
+            self.fail(f"{where}.inclusion", f"expected true or false, got {kind(value)}")
         return value
 
-
-def _kind(value: Any) -> str:
-    names = {dict: "an object", list: "a list", str: "a string", bool: "a boolean"}
-    if value is None:
-        return "null"
-    return names.get(type(value), f"{type(value).__name__} {value!r}")
