@@ -24,6 +24,13 @@ def scene(**changes) -> dict:
     return data
 
 
+def walled_scene() -> dict:
+    """A planar scene whose goal a wall of overlapping zones cuts off: no feasible path."""
+    wall = [{"center": [x, 50, 15], "radius": 8} for x in range(0, 101, 10)]
+    return scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]},
+                 start=[50, 10, 15], goal=[50, 90, 15], nfz=wall)
+
+
 @pytest.fixture
 def write_scene(tmp_path: Path):
     """Write a scenario (dict or raw text) to a file and return its path."""

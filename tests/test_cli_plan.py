@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 from click.testing import CliRunner
-from conftest import scene
+from conftest import scene, walled_scene
 from scenes import random_scene
 
 from uavplan.cli import main
@@ -49,9 +49,7 @@ def test_options_override_the_scenario(write_scene, tmp_path):
 
 
 def test_no_feasible_path_exits_3_and_writes_nothing(write_scene, tmp_path):
-    wall = [{"center": [x, 50, 15], "radius": 8} for x in range(0, 101, 10)]
-    path = write_scene(scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]},
-                             start=[50, 10, 15], goal=[50, 90, 15], nfz=wall))
+    path = write_scene(walled_scene())
     out = tmp_path / "path.json"
     result = CliRunner().invoke(main, ["plan", str(path), "-q", "-o", str(out)])
     assert result.exit_code == 3

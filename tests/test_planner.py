@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import scene
+from conftest import scene, walled_scene
 
 from uavplan import parse_scenario, plan
 from uavplan.cost import segment_squared_distances
@@ -97,9 +97,7 @@ def test_handles_and_samples_can_be_overridden():
 
 
 def test_walled_off_goal_is_reported_infeasible():
-    wall = [{"center": [x, 50, 15], "radius": 8} for x in range(0, 101, 10)]
-    s = parse_scenario(scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]},
-                             start=[50, 10, 15], goal=[50, 90, 15], nfz=wall))
+    s = parse_scenario(walled_scene())
     result = plan(s, particles=20, iterations=20)
     assert not result.feasible
     assert result.min_clearance < s.clearance

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from click.testing import CliRunner
-from conftest import scene
+from conftest import scene, walled_scene
 
 from uavplan.cli import main
 
@@ -17,9 +17,7 @@ def test_plot_writes_a_png(write_scene, tmp_path):
 
 
 def test_planar_plot_and_no_plot_when_infeasible(write_scene, tmp_path):
-    wall = [{"center": [x, 50, 15], "radius": 8} for x in range(0, 101, 10)]
-    path = write_scene(scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]},
-                             start=[50, 10, 15], goal=[50, 90, 15], nfz=wall))
+    path = write_scene(walled_scene())
     png = tmp_path / "wall.png"
     result = CliRunner().invoke(main, ["plan", str(path), "-q", "--plot", str(png)])
     assert result.exit_code == 3
