@@ -10,7 +10,8 @@ periods mean it gave up. A transfer that fails is cancelled with
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
 
 from ..errors import LinkTimeoutError, VehicleRejectedError
 from ..mission.item import (
@@ -79,6 +80,11 @@ class MissionProtocol:
         Raises :class:`VehicleRejectedError` on a NACK, :class:`LinkTimeoutError` when
         the vehicle falls silent, :class:`AckLostError` if only the final ACK is missing.
         """
+        with self._cancelled_on_failure(mission_type):
+            self._upload(items, mission_type, first_index, progress, copies)
+
+    def _upload(self, items: list[MissionItem], mission_type: int, first_index: int,
+                progress: Progress | None, copies: int) -> None:
         kind = KIND[mission_type]
         count = len(items)
         link = self.link
@@ -91,7 +97,6 @@ class MissionProtocol:
             if msg is None:
                 retries += 1
                 if retries > SILENT_VEHICLE_RETRIES or link.deadline.expired():
-                    self._cancel(mission_type)
                     if link.deadline.expired():
                         raise LinkTimeoutError(self._out_of_time(kind))
                     if highest == count - 1:
@@ -152,6 +157,10 @@ class MissionProtocol:
         a vehicle whose transfer state went back — MissionRawServer does after a late
         duplicate request — answers those, and the download walks on from there.
         """
+        with self._cancelled_on_failure(mission_type):
+            return self._download(mission_type, progress)
+
+    def _download(self, mission_type: int, progress: Progress | None) -> list[MissionItem]:
         kind = KIND[mission_type]
         count = self._request_count(mission_type, kind)
         received: dict[int, MissionItem] = {}
@@ -168,7 +177,6 @@ class MissionProtocol:
                     probes += 1
                     asked = max(0, cursor - 2 ** (probes - 1))
                 if self.link.deadline.expired() or probes > MAX_PROBES or (probes and cursor == 0):
-                    self._cancel(mission_type)
                     if self.link.deadline.expired():
                         raise LinkTimeoutError(self._out_of_time(kind))
                     raise LinkTimeoutError(
@@ -259,6 +267,16 @@ class MissionProtocol:
 
     def _cancel(self, mission_type: int) -> None:
         self._ack(mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED)
+
+    @contextmanager
+    def _cancelled_on_failure(self, mission_type: int) -> Iterator[None]:
+        """Cancel the transfer if it ends in any exception, Ctrl-C included."""
+        try:
+            yield
+        except BaseException:
+            with suppress(OSError):
+                self._cancel(mission_type)
+            raise
 
     def _out_of_time(self, kind: str) -> str:
         return (f"link timeout: gave up after {self.link.deadline.seconds:g} s"
