@@ -36,6 +36,7 @@ class Script:
     nack_seq: int | None = None  # NACK this seq with nack_result
     nack_result: int = mavlink.MAV_MISSION_INVALID_PARAM1
     alter_seq: int | None = None  # store this seq with z + 5 m
+    stall_seq: int | None = None  # fall silent instead of requesting this seq
     signing_key: bytes | None = None
     requests_seen: list[tuple[str, int]] = field(default_factory=list)
 
@@ -89,6 +90,8 @@ class ScriptedVehicle:
                 self._receive(msg.count, msg.mission_type)
             elif kind == "MISSION_REQUEST_LIST":
                 self._send(msg.mission_type)
+            elif kind == "MISSION_ACK":
+                self.acks_received.append((msg.type, msg.mission_type))
             elif kind == "MISSION_CLEAR_ALL":
                 self.stored[msg.mission_type] = []
                 self._ack(mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)
@@ -121,6 +124,8 @@ class ScriptedVehicle:
                      for seq in pair]
         items: dict[int, MissionItem] = {}
         for seq in order:
+            if seq == script.stall_seq:
+                return
             for _retry in range(10):
                 self._request(seq, mission_type)
                 msg = self._conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=0.5)

@@ -131,3 +131,14 @@ def test_clear_all_per_mission_type():
             link.close()
         assert vehicle.stored[MAV_MISSION_TYPE_FENCE] == []
         assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+
+
+def test_a_vehicle_falling_silent_gets_the_transfer_cancelled():
+    with ScriptedVehicle(Script(stall_seq=3)) as vehicle:
+        with pytest.raises(LinkTimeoutError, match="stopped requesting mission items after"):
+            upload_mission(mission(6), parse_url(vehicle.url), timeout=10, attempts=1)
+        end = time.monotonic() + 2.0
+        while not vehicle.acks_received and time.monotonic() < end:
+            time.sleep(0.01)
+        assert vehicle.acks_received == [
+            (mavlink.MAV_MISSION_OPERATION_CANCELLED, MAV_MISSION_TYPE_MISSION)]
