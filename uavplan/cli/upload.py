@@ -44,7 +44,7 @@ def link_options(command):
 @link_options
 @click.option("--no-fence", is_flag=True, help="Do not upload the file's geofence.")
 @click.option("--attempts", type=click.IntRange(min=1), default=DEFAULT_ATTEMPTS,
-              show_default=True, help="Restart a transfer that timed out up to this often.")
+              show_default=True, help="Tries per list when a transfer times out.")
 @click.option("--item-copies", type=click.IntRange(1, 3), default=1, show_default=True,
               help="Send each requested item this often (2 helps on very lossy radios).")
 @report_errors
