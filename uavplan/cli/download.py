@@ -46,7 +46,7 @@ def download_command(connect, baud, via, timeout, signing_key, autopilot, quiet,
         if not quiet:
             click.echo("uavplan: warning: the vehicle keeps no home in its mission; the file's"
                        " home is the first item's position at 0 m", err=True)
-    write_mission(output, mission, scenario=None)  # .plan/.waypoints need no scenario
+    write_mission(output, mission)
     if not quiet:
         click.echo(
             f"wrote {output}: {len(mission.items)} mission, {len(mission.fence)} fence,"

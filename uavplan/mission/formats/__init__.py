@@ -21,7 +21,7 @@ __all__ = [
 ]
 
 
-def dumps(mission: Mission, suffix: str, scenario: Scenario) -> str:
+def dumps(mission: Mission, suffix: str, scenario: Scenario | None = None) -> str:
     """The text of ``mission`` in the format of ``suffix`` (GeoJSON also draws ``scenario``)."""
     suffix = suffix.lower()
     if suffix == ".plan":
@@ -29,11 +29,13 @@ def dumps(mission: Mission, suffix: str, scenario: Scenario) -> str:
     if suffix == ".waypoints":
         return wpl.dumps(mission)
     if suffix == ".geojson":
+        if scenario is None:
+            raise MissionFileError(".geojson draws the scenario's NFZ: it needs a scenario")
         return geojson.dumps(mission, scenario)
     raise MissionFileError(_unknown(suffix, WRITABLE_SUFFIXES))
 
 
-def write_mission(path: str | Path, mission: Mission, scenario: Scenario) -> None:
+def write_mission(path: str | Path, mission: Mission, scenario: Scenario | None = None) -> None:
     """Write ``mission`` to ``path`` atomically, in the format its extension names."""
     path = Path(path)
     try:
