@@ -56,11 +56,8 @@ class SwarmCost:
         violation = self._violation(paths.shape, xyz, steps, lengths)
         return lengths.sum(axis=1) + self.scale * violation
 
-    def violation(self, paths: np.ndarray) -> np.ndarray:
-        """Unitless violation (P,): summed NFZ depth ratios plus out-of-bounds ratios."""
-        return self._violation(paths.shape, *_flat_steps(paths))
-
     def _violation(self, shape, xyz, steps, lengths) -> np.ndarray:
+        """Unitless violation (P,): summed NFZ depth ratios plus out-of-bounds ratios."""
         n_paths, n_samples, _ = shape
         total = np.zeros(n_paths)
         if len(self.radii):
