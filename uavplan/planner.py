@@ -20,7 +20,7 @@ import numpy as np
 from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths, surface_clearance
 from .pso import VARIANTS, Progress, optimise
 from .scenario import Scenario
-from .spline import interpolation_basis, smooth_path
+from .spline import SMOOTHING, interpolation_basis, smooth_path
 
 DEFAULT_HANDLES = 3  # evidence: scripts/choose_handles_samples.py, README
 OUTPUT_SPACING = 0.5  # m between output samples (at most MAX_OUTPUT_SAMPLES)
@@ -196,8 +196,7 @@ def plan(
     nodes = problem.nodes(best)[0]
     rough_length = float(path_lengths(problem.paths(best))[0])
     n_out = int(np.clip(math.ceil(rough_length / OUTPUT_SPACING) + 1, m, MAX_OUTPUT_SAMPLES))
-    path, smoothing, clearance = _final_path(scenario, nodes, problem.free_axes, n_out)
-    feasible = clearance >= scenario.clearance - _TOL and _inside(scenario, path)
+    path, smoothing, clearance, feasible = _final_path(scenario, nodes, problem.free_axes, n_out)
     return PlanResult(
         scenario=scenario,
         algorithm=settings.algorithm,
@@ -211,7 +210,7 @@ def plan(
         cost=swarm.best_cost,
         length=float(path_lengths(path[None])[0]),
         min_clearance=clearance,
-        feasible=bool(feasible),
+        feasible=feasible,
         smoothing=smoothing,
         best_cost_history=swarm.best_cost_history,
         diversity_history=swarm.diversity_history,
@@ -222,20 +221,22 @@ def plan(
 
 def _final_path(
     scenario: Scenario, nodes: np.ndarray, free_axes: np.ndarray, n_samples: int
-) -> tuple[np.ndarray, float, float]:
-    """Dense path, the smoothing used, and its clearance (m). Smoothed unless that hurts."""
-    best: tuple[np.ndarray, float, float] | None = None
-    for smoothing in (0.2, 0.0):
+) -> tuple[np.ndarray, float, float, bool]:
+    """Dense path, the smoothing used, its clearance (m) and whether it is feasible.
+
+    The paper's ``splprep(s=0.2)`` smoothing, unless it costs feasibility; then the
+    exact interpolating spline the swarm optimised (s = 0). When neither is
+    feasible, the smoothed one is returned for the report.
+    """
+    tried = []
+    for smoothing in (SMOOTHING, 0.0):
         path = np.repeat(nodes[:1], n_samples, axis=0)
         path[:, free_axes] = smooth_path(nodes[:, free_axes], n_samples, smoothing)
         clearance = surface_clearance(path, scenario.nfz_centers, scenario.nfz_radii)
-        ok = clearance >= scenario.clearance - _TOL and _inside(scenario, path)
-        if best is None or ok:
-            best = (path, smoothing, clearance)
-        if ok:
-            break
-    assert best is not None
-    return best
+        if clearance >= scenario.clearance - _TOL and _inside(scenario, path):
+            return path, smoothing, clearance, True
+        tried.append((path, smoothing, clearance, False))
+    return tried[0]
 
 
 def _inside(scenario: Scenario, path: np.ndarray) -> bool:
