@@ -12,9 +12,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-
-# scipy.interpolate is imported where it is used: it costs ~0.4 s, which commands
-# that do not plan (check, upload, download, --help) should not pay at start-up.
+from scipy.interpolate import make_interp_spline, splev, splprep
 
 SMOOTHING = 0.2  # splprep ``s``, from the paper (Sect. 3.3), m^2
 _ENDPOINT_WEIGHT = 100.0  # holds the smoothed ends within ~5 mm of start and goal
@@ -35,8 +33,6 @@ def interpolation_basis(n_nodes: int, n_samples: int) -> np.ndarray:
     Row 0 is [1, 0, ...] and the last row [..., 0, 1], so samples start at the
     first node and end at the last. Cubic (not-a-knot) when ``n_nodes >= 4``.
     """
-    from scipy.interpolate import make_interp_spline
-
     spline = make_interp_spline(node_parameters(n_nodes), np.eye(n_nodes), k=_degree(n_nodes))
     basis = spline(np.linspace(0.0, 1.0, n_samples))
     basis[0], basis[-1] = 0.0, 0.0
@@ -50,8 +46,6 @@ def smooth_path(nodes: np.ndarray, n_samples: int, smoothing: float = SMOOTHING)
     Uses the same uniform parameters as :func:`interpolation_basis`; start and
     goal are weighted heavily and then returned exactly.
     """
-    from scipy.interpolate import splev, splprep
-
     n = nodes.shape[0]
     weights = np.ones(n)
     weights[[0, -1]] = _ENDPOINT_WEIGHT
