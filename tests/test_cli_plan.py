@@ -79,3 +79,12 @@ def test_unseen_dense_scene_in_a_child_process(tmp_path):
     legs = np.sqrt(segment_squared_distances(points[:-1], points[1:], centers)) - radii
     assert legs.min() >= data["clearance"] - 0.01
     assert np.all(points >= 0) and np.all(points <= [400, 400, 80])
+
+
+def test_mission_options_without_a_mission_output_exit_2(write_scene, tmp_path):
+    out = tmp_path / "path.json"
+    result = CliRunner().invoke(main, ["plan", str(write_scene(scene())), "--speed", "5",
+                                       "-o", str(out)])
+    assert result.exit_code == 2
+    assert "--speed" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert not out.exists()

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import click
+from click.core import ParameterSource
 
 from ..errors import InputError, NoFeasiblePathError
 from ..fileio import write_atomic
@@ -22,6 +23,7 @@ from .upload import upload_and_report
 
 OUTPUT_SUFFIXES = (".json", *WRITABLE_SUFFIXES)
 _POSITIVE = click.FloatRange(min=0.0, min_open=True)
+_MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items", "firmware")
 
 
 @click.command("plan")
@@ -85,6 +87,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     vehicle_url = parse_url(upload_url) if upload_url else None
     if vehicle_url is not None and suffix in (None, ".json"):
         raise InputError("--upload needs a mission output: -o NAME.plan or -o NAME.waypoints")
+    if suffix in (None, ".json"):
+        _refuse_mission_options(click.get_current_context())
     if geofence and suffix != ".plan":
         raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
     if plot is not None:
@@ -128,6 +132,16 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             )
         if vehicle_url is not None:
             upload_and_report(exported.mission, vehicle_url, quiet=quiet)
+
+
+def _refuse_mission_options(ctx: click.Context) -> None:
+    """Mission options given for a path-only run would be silently ignored: say so."""
+    for name in _MISSION_OPTIONS:
+        if ctx.get_parameter_source(name) == ParameterSource.COMMANDLINE:
+            flag = "--" + name.replace("_", "-")
+            raise InputError(
+                f"{flag} shapes a mission: use it with -o NAME.plan, .waypoints or .geojson"
+            )
 
 
 def summary(result: PlanResult) -> str:
