@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 from scripted_vehicle import Script, ScriptedVehicle
-from upload_support import error_line, mission, uavplan, uavplan_here
+from upload_support import error_line, mission, start_up_seconds, uavplan, uavplan_here
 
 from uavplan.link.relay import UdpRelay
 from uavplan.link.sim_vehicle import SimVehicle, free_udp_port
@@ -25,7 +25,7 @@ def test_no_vehicle_exits_6_within_the_timeout(plan_file, via):
                   "--timeout", "1")
     assert run.code == 6
     assert "no vehicle" in error_line(run)
-    assert run.seconds < 1 + 2.0  # the bound plus interpreter start-up
+    assert run.seconds < 1 + start_up_seconds() + 1.0  # the bound, start-up and slack
 
 
 def test_link_dying_mid_transfer_exits_6_within_the_timeout(plan_file):
@@ -33,7 +33,7 @@ def test_link_dying_mid_transfer_exits_6_within_the_timeout(plan_file):
         run = uavplan("upload", str(plan_file), "--connect", relay.url, "--timeout", "2")
     assert run.code == 6
     assert "link timeout" in error_line(run)
-    assert run.seconds < 2 + 2.0
+    assert run.seconds < 2 + start_up_seconds() + 1.0
 
 
 def test_rejected_mission_exits_5_naming_result_and_item(plan_file):
