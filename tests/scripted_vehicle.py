@@ -18,7 +18,6 @@ from dataclasses import dataclass, field, replace
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 
-from uavplan.link.protocol import item_from_message  # noqa: E402
 from uavplan.link.sim_vehicle import free_udp_port  # noqa: E402
 from uavplan.mission.item import MissionItem  # noqa: E402
 
@@ -136,7 +135,7 @@ class ScriptedVehicle:
             if seq == script.nack_seq:
                 self._ack(script.nack_result, mission_type)
                 return
-            item = item_from_message(msg)
+            item = MissionItem.from_attributes(msg)
             if seq == script.alter_seq:
                 item = replace(item, z=item.z + 5.0)
             items[seq] = item

@@ -85,7 +85,7 @@ class MavsdkMissions:
             MAV_MISSION_TYPE_FENCE: self._raw.upload_geofence_async,
             MAV_MISSION_TYPE_RALLY: self._raw.upload_rally_points_async,
         }[mission_type]
-        raw_items = [to_raw(item) for item in items]
+        raw_items = [RawItem(**item.as_fields()) for item in items]
         if mission_type == MAV_MISSION_TYPE_MISSION and raw_items and not any(
             raw.current for raw in raw_items
         ):
@@ -110,7 +110,7 @@ class MavsdkMissions:
         if result == MissionRawResult.NO_MISSION_AVAILABLE:
             return []
         self._check(result, f"{KIND[mission_type]} download")
-        items = [from_raw(raw) for raw in raw_items]
+        items = [MissionItem.from_attributes(raw) for raw in raw_items]
         if progress is not None:
             progress(len(items), len(items))
         return items
@@ -150,22 +150,3 @@ def _quiet(_level: object, _message: str, _file: str | None, _line: int) -> bool
     """MAVSDK log handler that swallows its console output."""
     return True
 
-
-def to_raw(item: MissionItem) -> RawItem:
-    """A :class:`MissionItem` as MAVSDK's ``MissionRaw.MissionItem``."""
-    return RawItem(
-        seq=item.seq, frame=item.frame, command=item.command, current=item.current,
-        autocontinue=item.autocontinue, param1=item.param1, param2=item.param2,
-        param3=item.param3, param4=item.param4, x=item.x, y=item.y, z=item.z,
-        mission_type=item.mission_type,
-    )
-
-
-def from_raw(raw: RawItem) -> MissionItem:
-    """MAVSDK's item back as a :class:`MissionItem`."""
-    return MissionItem(
-        seq=raw.seq, frame=raw.frame, command=raw.command, current=raw.current,
-        autocontinue=raw.autocontinue, param1=raw.param1, param2=raw.param2,
-        param3=raw.param3, param4=raw.param4, x=raw.x, y=raw.y, z=raw.z,
-        mission_type=raw.mission_type,
-    )

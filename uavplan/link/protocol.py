@@ -196,7 +196,7 @@ class MissionProtocol:
                     f"vehicle refused to send {kind} item {cursor}: {result_name(msg.type)}"
                 )
             if 0 <= msg.seq < count and msg.seq not in received:
-                received[msg.seq] = item_from_message(msg)
+                received[msg.seq] = MissionItem.from_attributes(msg)
                 if progress is not None:
                     progress(len(received), count)
             if msg.seq == asked and len(received) < count:
@@ -306,12 +306,3 @@ def _name(kind: str, seq: int, first_index: int) -> str:
         return f"home item (seq {seq})"
     return f"{kind} item {seq - first_index}"
 
-
-def item_from_message(msg: object) -> MissionItem:
-    """A received ``MISSION_ITEM_INT`` as a :class:`MissionItem`."""
-    return MissionItem(
-        seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current,
-        autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
-        param3=msg.param3, param4=msg.param4, x=msg.x, y=msg.y, z=msg.z,
-        mission_type=msg.mission_type,
-    )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -59,6 +59,16 @@ class MissionItem:
     y: int = 0
     z: float = 0.0
     mission_type: int = field(default=MAV_MISSION_TYPE_MISSION)
+
+    @classmethod
+    def from_attributes(cls, source: object) -> MissionItem:
+        """An item from any object with ``MISSION_ITEM_INT``'s field names as attributes
+        (a pymavlink message, a MAVSDK ``MissionRaw.MissionItem``)."""
+        return cls(**{f.name: getattr(source, f.name) for f in fields(cls)})
+
+    def as_fields(self) -> dict[str, int | float]:
+        """The ``MISSION_ITEM_INT`` fields by name, e.g. for MAVSDK's item constructor."""
+        return asdict(self)
 
     @property
     def lat(self) -> float:
