@@ -6,6 +6,7 @@ reader's error class with a one-line ``"{source}: {field}: {fault}"`` message.
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any, NoReturn
 
@@ -18,6 +19,13 @@ class FieldReader:
     def __init__(self, source: str, error: type[InputError] = InputError):
         self.source = source
         self.error = error
+
+    def decode(self, text: str) -> Any:
+        """JSON ``text`` decoded; a syntax fault names the line and column."""
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError as err:
+            self.fail("", f"not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})")
 
     def fail(self, where: str, message: str) -> NoReturn:
         prefix = f"{self.source}: {where}: " if where else f"{self.source}: "

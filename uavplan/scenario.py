@@ -23,7 +23,6 @@ message names the file, the field and the fault.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -123,13 +122,7 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: cannot read scenario: {_reason(err)}") from None
     if not text.strip():
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ScenarioError(
-            f"{path}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})"
-        ) from None
-    return parse_scenario(data, source=str(path))
+    return parse_scenario(_Validator(str(path)).decode(text), source=str(path))
 
 
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:

@@ -79,14 +79,8 @@ def dumps(mission: Mission) -> str:
 
 def loads(text: str, source: str) -> Mission:
     """Parse ``.plan`` text; faults raise :class:`MissionFileError` naming ``source`` and key."""
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise MissionFileError(
-            f"{source}: not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})"
-        ) from None
     r = _Reader(source)
-    r.obj(data, "")
+    data = r.obj(r.decode(text), "")
     if data.get("fileType") != "Plan":
         r.fail("fileType", f"expected \"Plan\", got {data.get('fileType')!r}")
     mission = r.obj(r.key(data, "mission", ""), "mission")
