@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
+from typing import Any
 
 from ..errors import LinkTimeoutError, VehicleRejectedError
 from ..mission.item import (
@@ -208,24 +209,18 @@ class MissionProtocol:
 
     def _request_count(self, mission_type: int, kind: str) -> int:
         link = self.link
-        for _attempt in range(MAX_RETRIES + 1):
-            link.mav.mission_request_list_send(
-                link.target_system, link.target_component, mission_type
-            )
-            msg = link.recv({"MISSION_COUNT", "MISSION_ACK"}, STEP_TIMEOUT)
-            while msg is not None and msg.mission_type != mission_type:
-                msg = link.recv({"MISSION_COUNT", "MISSION_ACK"}, STEP_TIMEOUT)
-            if msg is None:
-                if link.deadline.expired():
-                    break
-                continue
-            if msg.get_type() == "MISSION_COUNT":
-                return msg.count
-            if msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                raise VehicleRejectedError(
-                    f"vehicle refused to send its {kind} list: {result_name(msg.type)}"
-                )
-        raise LinkTimeoutError(f"link timeout: the vehicle did not send its {kind} count")
+        msg = self._ask(
+            lambda: link.mav.mission_request_list_send(
+                link.target_system, link.target_component, mission_type),
+            {"MISSION_COUNT", "MISSION_ACK"}, mission_type,
+        )
+        if msg is None:
+            raise LinkTimeoutError(f"link timeout: the vehicle did not send its {kind} count")
+        if msg.get_type() == "MISSION_COUNT":
+            return msg.count
+        raise VehicleRejectedError(
+            f"vehicle refused to send its {kind} list: {result_name(msg.type)}"
+        )
 
     def _request_item(self, seq: int, mission_type: int) -> None:
         link = self.link
@@ -239,25 +234,34 @@ class MissionProtocol:
         """Delete the vehicle's ``mission_type`` list (``MISSION_CLEAR_ALL``)."""
         kind = KIND[mission_type]
         link = self.link
-        for _attempt in range(MAX_RETRIES + 1):
-            link.mav.mission_clear_all_send(
-                link.target_system, link.target_component, mission_type
-            )
-            msg = link.recv({"MISSION_ACK"}, STEP_TIMEOUT)
-            while msg is not None and msg.mission_type != mission_type:
-                msg = link.recv({"MISSION_ACK"}, STEP_TIMEOUT)
-            if msg is None:
-                if link.deadline.expired():
-                    break
-                continue
-            if msg.type == mavlink.MAV_MISSION_ACCEPTED:
-                return
+        msg = self._ask(
+            lambda: link.mav.mission_clear_all_send(
+                link.target_system, link.target_component, mission_type),
+            {"MISSION_ACK"}, mission_type,
+        )
+        if msg is None:
+            raise LinkTimeoutError(
+                f"link timeout: the vehicle did not confirm clearing its {kind}")
+        if msg.type != mavlink.MAV_MISSION_ACCEPTED:
             raise VehicleRejectedError(
                 f"vehicle refused to clear its {kind} list: {result_name(msg.type)}"
             )
-        raise LinkTimeoutError(f"link timeout: the vehicle did not confirm clearing its {kind}")
 
     # ---- shared -------------------------------------------------------------------
+
+    def _ask(self, send: Callable[[], None], wanted: set[str], mission_type: int) -> Any:
+        """Send, then wait STEP_TIMEOUT for a ``wanted`` reply of ``mission_type``; resend
+        up to MAX_RETRIES times. The reply, or None when the vehicle stayed silent."""
+        for _attempt in range(MAX_RETRIES + 1):
+            send()
+            msg = self.link.recv(wanted, STEP_TIMEOUT)
+            while msg is not None and msg.mission_type != mission_type:
+                msg = self.link.recv(wanted, STEP_TIMEOUT)
+            if msg is not None:
+                return msg
+            if self.link.deadline.expired():
+                return None
+        return None
 
     def _ack(self, mission_type: int, result: int) -> None:
         link = self.link
