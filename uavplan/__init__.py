@@ -1,6 +1,35 @@
-"""uavplan: PSO path planning for drones, exported as autopilot missions."""
+"""uavplan: PSO path planning for drones, exported as autopilot missions.
 
-from .planner import PlanResult, plan
-from .scenario import Scenario, load_scenario, parse_scenario
+The public names are imported on first use (``uavplan.plan`` pulls in numpy and
+scipy.interpolate, ~0.4 s), so ``import uavplan.cli`` and the commands that never
+plan (``--help``, ``check``, ``upload``, ``download``) start without them.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .planner import PlanResult, plan
+    from .scenario import Scenario, load_scenario, parse_scenario
+
+_HOMES = {
+    "PlanResult": "planner", "plan": "planner",
+    "Scenario": "scenario", "load_scenario": "scenario", "parse_scenario": "scenario",
+}
 
 __all__ = ["PlanResult", "Scenario", "load_scenario", "parse_scenario", "plan"]
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'uavplan' has no attribute {name!r}")
+    value = getattr(import_module(f".{home}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

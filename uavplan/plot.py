@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import InputError
 from .fileio import write_atomic
-from .planner import PlanResult
+
+if TYPE_CHECKING:  # planner imports scipy: not at CLI start-up
+    from .planner import PlanResult
 
 
 def pyplot() -> Any:

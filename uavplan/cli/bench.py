@@ -6,12 +6,10 @@ import csv
 import io
 import platform
 import time
-from importlib import metadata
 from pathlib import Path
 
 import click
 
-from ..bench.runner import SWARMS, RunSpec, default_jobs, find_cases, run_all
 from ..errors import InputError
 from ..fileio import write_atomic
 from .common import progress_bar, report_errors
@@ -56,6 +54,8 @@ def bench_command(cases, dims, seeds, peers, particles, iterations, missions, ou
       uavplan bench --seeds 30 --peers --out docs/paper-report
       uavplan bench --cases 1,2 --dims 2d --seeds 2 --iterations 20 --out /tmp/b
     """
+    from ..bench.runner import SWARMS, RunSpec, default_jobs, find_cases, run_all  # scipy
+
     numbers = _parse_numbers(cases)
     wanted = ("2d", "3d") if dims == "both" else (dims,)
     found = find_cases(missions, numbers, wanted)
@@ -118,7 +118,7 @@ def _parse_numbers(text: str) -> list[int]:
     return numbers
 
 
-def _count_cached(specs: list[RunSpec], cache: Path, fresh: bool) -> int:
+def _count_cached(specs: list, cache: Path, fresh: bool) -> int:
     if fresh:
         return 0
     return sum((cache / f"{s.key}.json").exists() for s in specs)
@@ -154,10 +154,14 @@ def _machine() -> str:
                 break
     except OSError:
         pass
+    from ..bench.runner import default_jobs
+
     return f"{model}, {default_jobs()} cores usable, {platform.system()}"
 
 
 def _versions() -> str:
+    from importlib import metadata
+
     names = ("numpy", "scipy", "pyswarms", "ompl", "matplotlib")
     found = [f"Python {platform.python_version()}"]
     for name in names:

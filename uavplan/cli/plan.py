@@ -15,7 +15,6 @@ from ..link.url import parse_url
 from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
-from ..planner import PlanResult, plan
 from ..plot import pyplot, save_plan_figure
 from ..scenario import ALGORITHMS, load_scenario
 from .common import progress_bar, report_errors
@@ -94,6 +93,10 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     if plot is not None:
         pyplot()  # fail on a missing extra before spending time planning
     loaded = load_scenario(scenario)
+    # The planner (scipy.interpolate, ~0.4 s) is imported here, not at start-up, and
+    # before plan() starts its clock: the reported time is planning only.
+    from ..planner import plan
+
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:
         result = plan(
@@ -144,7 +147,7 @@ def _refuse_mission_options(ctx: click.Context) -> None:
             )
 
 
-def summary(result: PlanResult) -> str:
+def summary(result) -> str:
     """One-paragraph human summary of a plan, metres and seconds."""
     return (
         f"{result.algorithm}: cost {result.cost:.2f}  length {result.length:.2f} m"
