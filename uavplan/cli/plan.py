@@ -73,7 +73,7 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     Examples:
       uavplan plan missions/irchel-park.json
       uavplan plan missions/irchel-park.json -a npso --seed 1 -o path.json
-      uavplan plan scene.json -a wpso --particles 200 --iterations 150 -q -o out.json
+      uavplan plan missions/paper/case10.json -a wpso --particles 200 -q -o out.json
       uavplan plan missions/irchel-park.json --firmware px4 --geofence -o irchel.plan
       uavplan plan missions/irchel-park.json --plot irchel.png
     """

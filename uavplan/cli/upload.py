@@ -62,9 +62,9 @@ def upload_command(mission_file, connect, baud, via, timeout, signing_key, autop
 
     \b
     Examples:
-      uavplan upload hoengg.plan --connect udpin:0.0.0.0:14550
-      uavplan upload hoengg.waypoints --connect tcp:127.0.0.1:5760 --via mavsdk
-      uavplan upload hoengg.plan --connect /dev/ttyUSB0 --baud 57600 --no-fence
+      uavplan upload irchel.plan --connect udpin:0.0.0.0:14550
+      uavplan upload onboard.waypoints --connect tcp:127.0.0.1:5760 --via mavsdk
+      uavplan upload irchel.plan --connect /dev/ttyUSB0 --baud 57600 --no-fence
     """
     url = parse_url(connect, baud)
     key = read_signing_key(signing_key) if signing_key is not None else None
