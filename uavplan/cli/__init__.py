@@ -20,6 +20,7 @@ import click
 _COMMANDS = {
     "plan": ("plan", "plan_command"),
     "check": ("check", "check_command"),
+    "check-flight": ("check_flight", "check_flight_command"),
     "bench": ("bench", "bench_command"),
     "upload": ("upload", "upload_command"),
     "download": ("download", "download_command"),
@@ -28,6 +29,7 @@ _COMMANDS = {
 SUMMARIES = {
     "plan": "Plan a path through a scenario; write a path or mission file.",
     "check": "Check a mission file's flown legs against a scenario.",
+    "check-flight": "Check a flight log's track against a scenario's airspace.",
     "bench": "Benchmark c-PSO, w-PSO and n-PSO on the paper's cases.",
     "upload": "Upload a mission file to a vehicle and verify it.",
     "download": "Download a vehicle's mission into a file.",

@@ -1,0 +1,115 @@
+"""``uavplan check-flight``: judge a flight log's track against a scenario's airspace."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..errors import UnsafeMissionError
+from ..flightlog import read_track
+from ..mission.formats import read_mission
+from ..mission.safety import flown_route
+from ..scenario import load_scenario
+from ..track_check import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
+from .common import report_errors
+
+
+@click.command("check-flight")
+@click.argument("log", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--mission", "mission_file", type=click.Path(dir_okay=False, path_type=Path),
+              help="The planned mission (.plan or .waypoints): report the track's largest"
+                   " deviation from its route; its home altitude is --altitude relative's home.")
+@click.option("--altitude", type=click.Choice(ALTITUDES), default="amsl", show_default=True,
+              help="amsl: the log's AMSL altitude. relative: its altitude above home plus"
+                   " the home altitude (the mission's home, else the scenario's origin.alt).")
+@click.option("-q", "--quiet", is_flag=True, help="No report: only the exit code and errors.")
+@report_errors
+def check_flight_command(log, scenario, mission_file, altitude, quiet):
+    """Check the track flown in LOG (.tlog, .bin or .ulg) against SCENARIO.
+
+    LOG is a MAVLink telemetry log (GLOBAL_POSITION_INT), an ArduPilot DataFlash
+    log (POS) or a PX4 ULog (vehicle_global_position), told apart by content.
+    The airborne part of the track (from just before it first rises 0.5 m above
+    the start until just after it last comes down) is judged as a polyline:
+    minimum clearance to every NFZ with time and position, every NFZ entry,
+    time outside the bounds. Times are seconds since the autopilot booted.
+
+    \b
+    Exit codes: 0 the flight kept every clearance and stayed in the bounds,
+    4 it entered an NFZ, came closer than the scenario's clearance or left the
+    bounds, 2 unreadable log, scenario or mission file.
+
+    \b
+    Examples:
+      uavplan check-flight flight.tlog missions/irchel-park.json
+      uavplan check-flight 00000001.BIN missions/irchel-park.json \\
+          --mission missions/irchel-park.waypoints --altitude relative
+      uavplan check-flight log_0_2026-1-1-12-00-00.ulg missions/irchel-park.json -q
+    """
+    loaded_scenario = load_scenario(scenario)
+    track = read_track(log)
+    route = None
+    home_alt = None
+    notes: list[str] = []
+    if mission_file is not None:
+        mission = read_mission(mission_file)
+        planned = flown_route(mission, loaded_scenario)
+        route = planned.points
+        home_alt = mission.home.alt if mission.home is not None else None
+        if planned.return_seq is not None:
+            notes.append(f"{mission_file}: the route ends at seq {planned.return_seq}"
+                         " (return to launch): the flight home after it is not on the route")
+    report = check_track(track, loaded_scenario, altitude, home_alt, route)
+    if not quiet:
+        for line in render(report, mission_file):
+            click.echo(line)
+        for note in notes:
+            click.echo(f"note: {note}")
+        for line in report.problems():
+            click.echo(f"UNSAFE {line}")
+    problems = report.problems()
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise UnsafeMissionError(f"flight log {log}: {problems[0]}{more}")
+
+
+def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
+    """The report's lines: summary, one per zone, bounds, deviation, notes."""
+    track = report.track
+    if report.altitude == "amsl":
+        reference = "altitude AMSL"
+    else:
+        reference = f"altitude relative + home {report.home_alt:g} m AMSL"
+    lines = [f"{track.source}: {track.format}, {len(track)} {track.message} samples,"
+             f" t={track.time[0]:.1f}..{track.time[-1]:.1f} s; {reference}"]
+    times = report.times
+    if times is None:
+        lines.append(f"not airborne: never more than {AIRBORNE_HEIGHT:g} m above the start")
+    else:
+        nearest = report.nearest
+        clearance = ("no NFZ" if nearest is None else
+                     f"min clearance {nearest.clearance:.3f} m (nfz[{nearest.zone}] at"
+                     f" t={nearest.time:.1f} s), {report.required:g} m required")
+        lines.append(f"airborne t={times[0]:.1f}..{times[1]:.1f} s, {report.length:.2f} m"
+                     f" flown; {clearance}")
+        for zone in report.zones:
+            lines.append(f"nfz[{zone.zone}]: min clearance {zone.clearance:.3f} m at"
+                         f" t={zone.time:.1f} s, {_fmt(zone.position)}")
+        if report.excursions:
+            lines.append(f"bounds: outside for {report.time_outside:.1f} s in"
+                         f" {len(report.excursions)} stretch(es)")
+        else:
+            lines.append("bounds: inside throughout")
+        deviation = report.deviation
+        if deviation is not None:
+            lines.append(f"deviation from {mission_file}: max {deviation.horizontal:.2f} m"
+                         f" horizontal (t={deviation.horizontal_time:.1f} s),"
+                         f" {deviation.distance:.2f} m 3D (t={deviation.time:.1f} s)")
+    lines += [f"note: {note}" for note in report.notes]
+    return lines
+
+
+def _fmt(p) -> str:
+    return "[" + ", ".join(f"{x:.2f}" for x in p) + "]"

@@ -1,0 +1,402 @@
+"""Judge a flown track against a scenario's airspace: clearance, zone entries, bounds.
+
+The track is the polyline through the logged positions in the scenario's local
+ENU frame (metres, :mod:`uavplan.geodesy`), time linear along each segment.
+Altitude (``altitude``):
+
+- ``"amsl"`` (default): the log's AMSL altitude, so local z = altitude − ``origin.alt``
+  (to the tangent plane's curvature). Right when the autopilot's AMSL agrees with the
+  scenario's origin, e.g. ArduPilot SITL started with ``--home ...,ALT,...`` or PX4
+  SITL at its home altitude; a real vehicle's GPS/baro altitude may be off by metres.
+- ``"relative"``: the log's altitude above home plus ``home_alt`` (the mission's
+  planned home altitude, else ``origin.alt``): right when the vehicle armed on the
+  ground at the planned home.
+
+Only the airborne part is judged: from the last sample before the first one more
+than :data:`AIRBORNE_HEIGHT` above the start ground to the first sample after the
+last such one, so no airborne stretch between samples is left out. Height above the
+start ground is the log's relative altitude (above home, which autopilots set where
+they arm) when it has one for every sample, else altitude minus the first sample's.
+
+In that window:
+
+- every zone's minimum clearance (distance to its surface, negative inside) is exact
+  along the polyline, with its time and position;
+- every zone entry (clearance < 0) has the times the track goes in and out, found by
+  bisection on the same distance;
+- time outside the bounds box is exact along the polyline. A box whose floor is at or
+  below the ground (``bounds.min[2] <= 0``) tolerates :data:`GROUND_TOLERANCE` below
+  z = 0 (position estimates scatter around the ground at take-off and landing); a
+  planar scenario's box has no height and is judged in x and y only.
+- with a planned route (:func:`uavplan.mission.safety.flown_route`), the largest
+  horizontal and 3D distance of the track from it, evaluated every
+  :data:`DEVIATION_STEP` along the track (distance is 1-Lipschitz, so within half a
+  step of the exact maximum).
+
+All zone geometry goes through :func:`zone_clearance`, one call to the package's
+segment-sphere distance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cost import segment_squared_distances
+from .errors import InputError
+from .flightlog import Track
+from .geodesy import geodetic2local
+from .mission.safety import CLEARANCE_SLACK
+from .scenario import Scenario
+
+ALTITUDES = ("amsl", "relative")
+AIRBORNE_HEIGHT = 0.5  # m above the start ground: lower samples are on the ground
+GROUND_TOLERANCE = 0.5  # m below z = 0 a box floor at the ground tolerates
+DEVIATION_STEP = 0.2  # m: track spacing at which the route deviation is evaluated
+_CHUNK = 1_000_000  # (segment, zone) pairs per distance call
+_REFINE = 16  # sub-segments per refinement round of the closest point
+_REFINE_ROUNDS = 7  # 16^-7: the closest point to 4e-9 of its segment
+_BISECTIONS = 40  # zone crossings to 1e-12 of their segment
+
+
+@dataclass(frozen=True)
+class ZoneClearance:
+    """The track's closest approach to one zone: m, s since boot, local ENU m."""
+
+    zone: int
+    clearance: float  # to the zone's surface; negative inside
+    time: float
+    position: np.ndarray  # (3,)
+
+
+@dataclass(frozen=True)
+class ZoneEntry:
+    """One stretch of the track inside a zone."""
+
+    zone: int
+    time_in: float  # s
+    time_out: float  # s
+    clearance: float  # m, the deepest point (negative)
+    still_inside: bool  # the airborne part ends inside the zone
+    already_inside: bool  # the airborne part starts inside the zone
+
+
+@dataclass(frozen=True)
+class BoundsExcursion:
+    """One stretch of the track outside the bounds box."""
+
+    time_out: float  # s
+    time_back: float  # s
+    distance: float  # m, farthest logged position from the box
+    time: float  # s, when it was there
+    position: np.ndarray  # (3,) local ENU m
+
+
+@dataclass(frozen=True)
+class Deviation:
+    """Largest distance of the track from the planned route: m, s since boot."""
+
+    horizontal: float
+    horizontal_time: float
+    distance: float  # 3D
+    time: float
+
+
+@dataclass(frozen=True, eq=False)
+class FlightReport:
+    """The verdict on a flown track against one scenario."""
+
+    track: Track
+    altitude: str  # "amsl" or "relative"
+    home_alt: float  # m AMSL the relative altitude is added to ("relative" only)
+    points: np.ndarray  # (N, 3) the whole track, local ENU m
+    airborne: slice | None  # the judged samples; None when the vehicle never flew
+    length: float  # m flown in the judged window
+    zones: list[ZoneClearance]
+    entries: list[ZoneEntry]
+    excursions: list[BoundsExcursion]
+    time_outside: float  # s outside the bounds
+    required: float  # the scenario's clearance, m
+    deviation: Deviation | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def times(self) -> tuple[float, float] | None:
+        """First and last time (s) of the judged window."""
+        if self.airborne is None:
+            return None
+        window = self.track.time[self.airborne]
+        return float(window[0]), float(window[-1])
+
+    @property
+    def nearest(self) -> ZoneClearance | None:
+        return min(self.zones, key=lambda z: z.clearance) if self.zones else None
+
+    @property
+    def shortfalls(self) -> list[ZoneClearance]:
+        """Zones passed closer than required but not entered."""
+        entered = {e.zone for e in self.entries}
+        return [z for z in self.zones if z.zone not in entered
+                and z.clearance < self.required - CLEARANCE_SLACK]
+
+    @property
+    def safe(self) -> bool:
+        return not self.problems()
+
+    def problems(self) -> list[str]:
+        """One line per entry, shortfall and bounds excursion, in time order."""
+        found: list[tuple[float, str]] = []
+        for e in self.entries:
+            start = "is inside" if e.already_inside else "enters"
+            end = ("is still inside at the end of the flight" if e.still_inside
+                   else f"leaves at t={e.time_out:.1f} s")
+            found.append((e.time_in, f"track {start} nfz[{e.zone}] at t={e.time_in:.1f} s"
+                                     f" (clearance {e.clearance:.2f} m) and {end}"))
+        for z in self.shortfalls:
+            found.append((z.time, f"track passes nfz[{z.zone}] at t={z.time:.1f} s"
+                                  f" (clearance {z.clearance:.2f} m, {self.required:g} m"
+                                  " required)"))
+        for x in self.excursions:
+            found.append((x.time_out, f"track leaves the bounds at t={x.time_out:.1f} s and"
+                                      f" is back at t={x.time_back:.1f} s ({x.distance:.2f} m"
+                                      f" outside at t={x.time:.1f} s, {_fmt(x.position)})"))
+        return [text for _, text in sorted(found, key=lambda f: f[0])]
+
+
+def zone_clearance(a: np.ndarray, b: np.ndarray, scenario: Scenario,
+                   zones: np.ndarray | None = None) -> np.ndarray:
+    """Clearance (K, n), m, of segments a->b (K, 3 each) to the zones' surfaces.
+
+    The exact minimum over each segment, negative inside; ``zones`` picks the zones
+    (default all). A segment with ``a == b`` is a point. The one place zone geometry
+    enters this module.
+    """
+    centers, radii = scenario.nfz_centers, scenario.nfz_radii
+    if zones is not None:
+        centers, radii = centers[zones], radii[zones]
+    out = np.empty((len(a), len(radii)))
+    rows = max(1, _CHUNK // max(1, len(radii)))
+    for i in range(0, len(a), rows):
+        out[i:i + rows] = np.sqrt(segment_squared_distances(a[i:i + rows], b[i:i + rows],
+                                                            centers)) - radii
+    return out
+
+
+def local_track(track: Track, scenario: Scenario, altitude: str = "amsl",
+                home_alt: float | None = None) -> np.ndarray:
+    """The track's positions (N, 3) in the scenario's local ENU frame, m (module docstring)."""
+    if altitude not in ALTITUDES:
+        raise InputError(f"unknown altitude reference {altitude!r} (use amsl or relative)")
+    if altitude == "amsl":
+        alt = track.alt
+    else:
+        if np.isnan(track.relative_alt).any():
+            raise InputError(f"{track.source}: the log does not give a relative altitude for"
+                             f" every sample: use --altitude amsl")
+        alt = track.relative_alt + (scenario.origin.alt if home_alt is None else home_alt)
+    return geodetic2local(np.column_stack([track.lat, track.lon, alt]), scenario.origin)
+
+
+def start_height(track: Track) -> np.ndarray:
+    """Height (N,), m, above the start ground: relative altitude, else altitude - first."""
+    if np.isfinite(track.relative_alt).all():
+        return track.relative_alt
+    return track.alt - track.alt[0]
+
+
+def airborne_window(track: Track) -> slice | None:
+    """The samples judged (module docstring), or None when no sample is airborne."""
+    up = np.nonzero(start_height(track) > AIRBORNE_HEIGHT)[0]
+    if not len(up):
+        return None
+    return slice(max(int(up[0]) - 1, 0), min(int(up[-1]) + 2, len(track)))
+
+
+def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
+                home_alt: float | None = None, route: np.ndarray | None = None) -> FlightReport:
+    """Judge ``track`` against ``scenario`` (and, given, the planned ``route`` (m, 3) local m)."""
+    home = scenario.origin.alt if home_alt is None else home_alt
+    points = local_track(track, scenario, altitude, home)
+    window = airborne_window(track)
+    notes = list(track.notes)
+    if window is None:
+        height = float(start_height(track).max())
+        notes.append(f"the vehicle never rose more than {AIRBORNE_HEIGHT:g} m above its start"
+                     f" (largest height {height:.2f} m): nothing was flown to check")
+        return FlightReport(track, altitude, home, points, None, 0.0, [], [], [], 0.0,
+                            scenario.clearance, None, notes)
+    p, t = points[window], track.time[window]
+    if len(p) == 1:  # one airborne sample: a zero-length segment
+        p, t = np.repeat(p, 2, axis=0), np.repeat(t, 2)
+    length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+    zones, entries = _zones(p, t, scenario)
+    excursions, outside, bounds_note = _bounds(p, t, scenario)
+    if bounds_note:
+        notes.append(bounds_note)
+    deviation = None if route is None else _deviation(p, t, route)
+    return FlightReport(track, altitude, home, points, window, length, zones, entries,
+                        excursions, outside, scenario.clearance, deviation, notes)
+
+
+def _zones(p: np.ndarray, t: np.ndarray,
+           scenario: Scenario) -> tuple[list[ZoneClearance], list[ZoneEntry]]:
+    """Closest approach to and entries into every zone along the polyline ``p`` at times ``t``."""
+    if scenario.nfz_count == 0:
+        return [], []
+    a, b = p[:-1], p[1:]
+    seg = zone_clearance(a, b, scenario)  # (N - 1, n)
+    pts = zone_clearance(p, p, scenario)  # (N, n)
+    closest = []
+    entries: list[ZoneEntry] = []
+    for zone in range(scenario.nfz_count):
+        k = int(np.argmin(seg[:, zone]))
+        s = _closest(a[k], b[k], scenario, zone)
+        closest.append(ZoneClearance(zone, float(seg[k, zone]), _at(t, k, s),
+                                     a[k] + s * (b[k] - a[k])))
+        entries += _entries(a, b, t, seg[:, zone], pts[:, zone] < 0, scenario, zone)
+    return closest, sorted(entries, key=lambda e: e.time_in)
+
+
+def _entries(a: np.ndarray, b: np.ndarray, t: np.ndarray, seg: np.ndarray,
+             inside: np.ndarray, scenario: Scenario, zone: int) -> list[ZoneEntry]:
+    """The stretches inside ``zone``: runs of segments with clearance < 0, in and out times."""
+    ks = np.nonzero(seg < 0)[0]
+    if not len(ks):
+        return []
+    s_in = np.zeros(len(ks))
+    s_out = np.ones(len(ks))
+    enter = ~inside[ks] & inside[ks + 1]  # crossing in: outside at a, inside at b
+    leave = inside[ks] & ~inside[ks + 1]
+    s_in[enter] = _crossing(a[ks[enter]], b[ks[enter]], scenario, zone)
+    s_out[leave] = _crossing(a[ks[leave]], b[ks[leave]], scenario, zone)
+    for j in np.nonzero(~inside[ks] & ~inside[ks + 1])[0]:  # in and out between two samples
+        k = ks[j]
+        mid = _closest(a[k], b[k], scenario, zone)
+        p_mid = a[k] + mid * (b[k] - a[k])
+        s_in[j] = mid * _crossing(a[k:k + 1], p_mid[None], scenario, zone)[0]
+        s_out[j] = mid + (1 - mid) * _crossing(p_mid[None], b[k:k + 1], scenario, zone)[0]
+    found: list[ZoneEntry] = []
+    for j, k in enumerate(ks):
+        depth = float(seg[k])
+        if found and inside[k] and k > 0 and ks[j - 1] == k - 1:
+            last = found[-1]
+            found[-1] = ZoneEntry(zone, last.time_in, _at(t, k, s_out[j]),
+                                  min(last.clearance, depth), bool(inside[k + 1]) and
+                                  k + 2 == len(t), last.already_inside)
+            continue
+        found.append(ZoneEntry(zone, _at(t, k, s_in[j]), _at(t, k, s_out[j]), depth,
+                               bool(inside[k + 1]) and k + 2 == len(t),
+                               bool(inside[k]) and k == 0))
+    return found
+
+
+def _crossing(a: np.ndarray, b: np.ndarray, scenario: Scenario, zone: int) -> np.ndarray:
+    """Where (K,) in [0, 1] segments a->b cross ``zone``'s surface; one end in, one out."""
+    if not len(a):
+        return np.zeros(0)
+    zones = np.array([zone])
+
+    def inside(s: np.ndarray) -> np.ndarray:
+        q = a + s[:, None] * (b - a)
+        return zone_clearance(q, q, scenario, zones)[:, 0] < 0
+
+    lo, hi = np.zeros(len(a)), np.ones(len(a))
+    start_in = inside(lo)
+    for _ in range(_BISECTIONS):
+        mid = (lo + hi) / 2
+        same = inside(mid) == start_in
+        lo = np.where(same, mid, lo)
+        hi = np.where(same, hi, mid)
+    return (lo + hi) / 2
+
+
+def _closest(a: np.ndarray, b: np.ndarray, scenario: Scenario, zone: int) -> float:
+    """Where in [0, 1] segment a->b comes closest to ``zone``, by refining sub-segments.
+
+    Each round splits the interval into :data:`_REFINE` sub-segments and keeps the
+    one whose exact clearance is least: the closest point is in it.
+    """
+    zones = np.array([zone])
+    lo, hi = 0.0, 1.0
+    for _ in range(_REFINE_ROUNDS):
+        s = np.linspace(lo, hi, _REFINE + 1)
+        q = a + s[:, None] * (b - a)
+        j = int(np.argmin(zone_clearance(q[:-1], q[1:], scenario, zones)[:, 0]))
+        lo, hi = float(s[j]), float(s[j + 1])
+    return (lo + hi) / 2
+
+
+def _bounds(p: np.ndarray, t: np.ndarray,
+            scenario: Scenario) -> tuple[list[BoundsExcursion], float, str | None]:
+    """Stretches outside the bounds box, the time (s) outside in all, and a note."""
+    low, high = scenario.bounds_min.astype(float), scenario.bounds_max.astype(float)
+    note = None
+    if scenario.planar:
+        low[2], high[2] = -np.inf, np.inf
+        note = "planar scenario: the bounds are judged in x and y only"
+    elif low[2] <= 0:
+        low[2] = min(low[2], -GROUND_TOLERANCE)
+    a, b = p[:-1], p[1:]
+    d = b - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t0, t1 = (low - a) / d, (high - a) / d
+    flat = d == 0
+    within = (a >= low) & (a <= high)
+    enter = np.where(flat, np.where(within, -np.inf, np.inf), np.minimum(t0, t1))
+    exit_ = np.where(flat, np.where(within, np.inf, -np.inf), np.maximum(t0, t1))
+    s0 = np.maximum(enter.max(axis=1), 0.0)
+    s1 = np.minimum(exit_.min(axis=1), 1.0)
+    inside_part = np.clip(s1 - s0, 0.0, 1.0)
+    dt = np.diff(t)
+    outside_time = float(((1.0 - inside_part) * dt).sum())
+    gap = np.linalg.norm(np.maximum(np.maximum(low - p, p - high), 0.0), axis=1)
+    out = gap > 0
+    excursions = []
+    for first, last in _runs(out):
+        time_out = t[0] if first == 0 else _at(t, first - 1, s1[first - 1])
+        time_back = t[-1] if last == len(p) - 1 else _at(t, last, s0[last])
+        worst = first + int(np.argmax(gap[first:last + 1]))
+        excursions.append(BoundsExcursion(float(time_out), float(time_back), float(gap[worst]),
+                                          float(t[worst]), p[worst].copy()))
+    return excursions, outside_time, note
+
+
+def _deviation(p: np.ndarray, t: np.ndarray, route: np.ndarray) -> Deviation:
+    """Largest horizontal and 3D distance of the polyline ``p`` from the polyline ``route``."""
+    steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    pieces = np.maximum(np.ceil(steps / DEVIATION_STEP).astype(int), 1)
+    k = np.repeat(np.arange(len(steps)), pieces)
+    s = (np.arange(len(k)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[k]
+    dense = np.vstack([p[k] + s[:, None] * (p[k + 1] - p[k]), p[-1:]])
+    dense_t = np.concatenate([t[k] + s * (t[k + 1] - t[k]), t[-1:]])
+    a, b = route[:-1], route[1:]
+    if len(a) == 0:
+        a = b = route[:1]
+    flat = np.array([1.0, 1.0, 0.0])
+    horizontal = np.empty(len(dense))
+    full = np.empty(len(dense))
+    rows = max(1, _CHUNK // len(a))
+    for i in range(0, len(dense), rows):
+        chunk = dense[i:i + rows]
+        full[i:i + rows] = segment_squared_distances(a, b, chunk).min(axis=0)
+        horizontal[i:i + rows] = segment_squared_distances(a * flat, b * flat,
+                                                           chunk * flat).min(axis=0)
+    jh, j3 = int(np.argmax(horizontal)), int(np.argmax(full))
+    return Deviation(float(np.sqrt(horizontal[jh])), float(dense_t[jh]),
+                     float(np.sqrt(full[j3])), float(dense_t[j3]))
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of every run of True in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1, strict=True))
+
+
+def _at(t: np.ndarray, k: int, s: float) -> float:
+    """Time (s) at fraction ``s`` of segment ``k``."""
+    return float(t[k] + s * (t[k + 1] - t[k]))
+
+
+def _fmt(p: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.2f}" for x in p) + "]"
