@@ -44,7 +44,7 @@ def main() -> None:
                     start = time.monotonic()
                     connected.upload(planned.items, MAV_MISSION_TYPE_MISSION)
                     verify_items(planned.items, connected.download(MAV_MISSION_TYPE_MISSION),
-                                 "mission")
+                                 "mission", connected.autopilot, MAV_MISSION_TYPE_MISSION)
                     transfer.append(time.monotonic() - start)
             finally:
                 connected.close()

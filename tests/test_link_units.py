@@ -16,10 +16,14 @@ from uavplan.link.url import parse_url
 from uavplan.link.verify import verify_items
 from uavplan.link.wire import autopilot_from_heartbeat, from_wire, to_wire
 from uavplan.mission.item import (
+    MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,
     deg_to_e7,
+    float_frame,
 )
 
 
@@ -54,7 +58,8 @@ def test_ardupilot_gets_one_home_at_seq0_and_loses_it_on_download():
     home = wire[0]
     assert (home.frame, home.x, home.y, home.z) == (
         MAV_FRAME_GLOBAL, deg_to_e7(HOME.lat), deg_to_e7(HOME.lon), HOME.alt)
-    assert all(a.same_as(replace(b, seq=a.seq)) for a, b in zip(wire[1:], items, strict=True))
+    assert all(a.same_as(replace(b, seq=a.seq, frame=float_frame(b.frame)))
+               for a, b in zip(wire[1:], items, strict=True))
     back, back_home = from_wire(wire, "ardupilot", MAV_MISSION_TYPE_MISSION)
     assert all(a.same_as(b) for a, b in zip(back, items, strict=True)) and len(back) == 5
     assert back_home is not None and math.isclose(back_home.lat, HOME.lat, abs_tol=1e-7)
@@ -68,8 +73,10 @@ def test_ardupilot_gets_one_home_at_seq0_and_loses_it_on_download():
 def test_px4_and_generic_take_the_first_item_at_seq0(autopilot):
     items = waypoints(4)
     wire = to_wire(items, autopilot, MAV_MISSION_TYPE_MISSION, HOME)
-    assert all(a.same_as(b) for a, b in zip(wire, items, strict=True)) and len(wire) == 4
-    assert from_wire(wire, autopilot, MAV_MISSION_TYPE_MISSION) == (wire, None)
+    assert MAV_FRAME_GLOBAL_RELATIVE_ALT in [item.frame for item in wire]
+    assert [item.frame for item in wire] == [float_frame(item.frame) for item in items]
+    assert all(a.same_as(replace(b, frame=a.frame)) for a, b in zip(wire, items, strict=True))
+    assert from_wire(wire, autopilot, MAV_MISSION_TYPE_MISSION) == (items, None)
 
 
 def test_fence_never_carries_home_even_on_ardupilot():
@@ -86,7 +93,31 @@ def test_heartbeat_autopilot_names():
 def test_verification_accepts_float_rounding_and_nan():
     items = waypoints(4)
     echoed = [replace(item, z=item.z + 1e-6, param1=item.param1 + 1e-7) for item in items]
-    verify_items(items, echoed, "mission")
+    verify_items(items, echoed, "mission", "px4", MAV_MISSION_TYPE_MISSION)
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4", "generic"])
+def test_verification_compares_frames_by_meaning(autopilot):
+    items = waypoints(3)
+    reported = [replace(item, frame=float_frame(item.frame)) for item in items]
+    verify_items(items, reported, "mission", autopilot, MAV_MISSION_TYPE_MISSION)
+    moved = [replace(reported[0], frame=MAV_FRAME_GLOBAL), *reported[1:]]
+    with pytest.raises(VerificationError, match=r"item 0 differs.*frame"):
+        verify_items(items, moved, "mission", autopilot, MAV_MISSION_TYPE_MISSION)
+
+
+def test_verification_at_ardupilot_resolution():
+    """ArduPilot keeps centimetres (truncated) and drops waypoint params 2-4: that is
+    equal; a centimetre more is not, and on PX4 (float32) a millimetre less is not."""
+    sent = [replace(item, command=MAV_CMD_NAV_WAYPOINT, frame=MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                    z=26.929, param2=1.0, param3=0.7) for item in waypoints(2)]
+    kept = [replace(item, z=26.92, param2=0.0, param3=0.0) for item in sent]
+    verify_items(sent, kept, "mission", "ardupilot", MAV_MISSION_TYPE_MISSION)
+    with pytest.raises(VerificationError, match=r"z 26.929→26.93"):
+        verify_items(sent, [replace(item, z=26.93) for item in kept], "mission",
+                     "ardupilot", MAV_MISSION_TYPE_MISSION)
+    with pytest.raises(VerificationError, match=r"item 0 differs.*z"):
+        verify_items(sent, kept, "mission", "px4", MAV_MISSION_TYPE_MISSION)
 
 
 def test_verification_names_the_first_differing_item():
@@ -95,7 +126,7 @@ def test_verification_names_the_first_differing_item():
     changed[3] = replace(items[3], x=items[3].x + 1)
     changed[4] = replace(items[4], z=99.0)
     with pytest.raises(VerificationError, match=r"mission item 3 differs.*\bx\b") as err:
-        verify_items(items, changed, "mission")
+        verify_items(items, changed, "mission", "px4", MAV_MISSION_TYPE_MISSION)
     assert "\n" not in str(err.value)
 
 
@@ -103,13 +134,13 @@ def test_verification_catches_a_nan_turned_into_a_number():
     items = waypoints(3)
     changed = [items[0], replace(items[1], param4=0.0), items[2]]
     with pytest.raises(VerificationError, match="item 1 differs.*param4"):
-        verify_items(items, changed, "mission")
+        verify_items(items, changed, "mission", "px4", MAV_MISSION_TYPE_MISSION)
 
 
 def test_verification_catches_an_incomplete_read_back():
     items = waypoints(5)
     with pytest.raises(VerificationError, match="holds 3 fence items, 5 were sent"):
-        verify_items(items, items[:3], "fence")
+        verify_items(items, items[:3], "fence", "px4", MAV_MISSION_TYPE_FENCE)
 
 
 def test_nack_results_by_name():

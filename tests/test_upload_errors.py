@@ -81,3 +81,32 @@ def test_bad_signing_key_exits_2(plan_file, tmp_path):
     run = uavplan_here("upload", str(plan_file), "--connect", "udpout:127.0.0.1:9", "--via",
                   "mavsdk", "--signing-key", str(tmp_path / "none.key"))
     assert run.code == 2 and error_line(run)
+
+
+@pytest.mark.parametrize("device", ["/dev/ttyUSB97", "serial:///dev/ttyACM97:115200", "COM3"])
+def test_missing_serial_device_exits_2(plan_file, device):
+    run = uavplan_here("upload", str(plan_file), "--connect", device, "--timeout", "2")
+    assert run.code == 2
+    assert "cannot open" in error_line(run)
+
+
+def test_tcp_peer_closing_the_link_exits_6(plan_file):
+    """A TCP vehicle that accepts and then closes (as a rebooting SITL does): one line."""
+    import socket
+    import threading
+
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+
+    def accept_and_close() -> None:
+        conn, _ = server.accept()
+        conn.close()
+
+    threading.Thread(target=accept_and_close, daemon=True).start()
+    try:
+        run = uavplan_here("upload", str(plan_file), "--connect", f"tcp:127.0.0.1:{port}",
+                           "--timeout", "3")
+    finally:
+        server.close()
+    assert run.code == 6
+    assert "link lost" in error_line(run)

@@ -6,7 +6,7 @@ import math
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from click.testing import CliRunner
 
@@ -23,6 +23,7 @@ from uavplan.mission.item import (
     MAV_MISSION_TYPE_RALLY,
     MissionItem,
     deg_to_e7,
+    int_frame,
 )
 from uavplan.mission.model import Home, Mission
 
@@ -73,8 +74,11 @@ def mission(count: int = 10, fence: int = 0, rally: int = 0, firmware: str = "ge
 
 
 def same_items(ours: list[MissionItem], theirs: list[MissionItem]) -> bool:
-    """Equal lists by ``MissionItem.same_as`` (int lat/lon exact, floats within tolerance)."""
-    return len(ours) == len(theirs) and all(a.same_as(b) for a, b in zip(ours, theirs, strict=True))
+    """Equal lists by ``MissionItem.same_as`` (int lat/lon exact, floats within tolerance),
+    frames by meaning (the wire carries 3 for the model's 6)."""
+    return len(ours) == len(theirs) and all(
+        replace(a, frame=int_frame(a.frame)).same_as(replace(b, frame=int_frame(b.frame)))
+        for a, b in zip(ours, theirs, strict=True))
 
 
 @dataclass

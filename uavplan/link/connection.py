@@ -1,10 +1,15 @@
-"""A pymavlink MAVLink 2 connection to one vehicle: heartbeats both ways, bounded waits."""
+"""A pymavlink MAVLink 2 connection to one vehicle: heartbeats both ways, bounded waits.
+
+A link that fails under us (TCP connection refused, reset or closed by the vehicle, a
+serial device unplugged) is a :class:`LinkTimeoutError` (exit 6) with one line; a
+device that cannot be opened at all is an :class:`InputError` (exit 2).
+"""
 
 from __future__ import annotations
 
 import os
 import time
-from typing import Any
+from typing import Any, NoReturn
 
 from ..errors import InputError, LinkTimeoutError
 from .deadline import Deadline
@@ -39,11 +44,15 @@ class MavlinkLink:
                 url.pymavlink_device(), baud=url.baud, source_system=GCS_SYSTEM_ID,
                 source_component=GCS_COMPONENT_ID, autoreconnect=False, retries=0,
             )
-        except OSError as err:
+        except OSError as err:  # serial.SerialException is an OSError too
             reason = err.strerror or str(err)
             if url.scheme == "tcp":
                 raise LinkTimeoutError(f"no vehicle at {url}: {reason}") from None
             raise InputError(f"cannot open {url}: {reason}") from None
+        # pymavlink prints and reconnects when a TCP peer goes away; we end the command.
+        self.conn.handle_disconnect = self.conn.handle_eof = self._closed_by_vehicle
+        self._write = self.conn.write
+        self.conn.write = self._checked_write
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
         self._last_heartbeat = 0.0
@@ -54,20 +63,34 @@ class MavlinkLink:
         return self.conn.mav
 
     def wait_vehicle(self) -> str:
-        """Wait for an autopilot ``HEARTBEAT``; return "ardupilot", "px4" or "generic"."""
+        """Wait for a booted autopilot; return "ardupilot", "px4" or "generic".
+
+        The first autopilot ``HEARTBEAT`` names the vehicle. While its ``system_status``
+        is ``MAV_STATE_BOOT`` its mission store is not ready (ArduPilot then refuses any
+        upload with ``MAV_MISSION_NO_SPACE``, "Only 0 items are supported"), so the
+        wait goes on until it reports another state.
+        """
         wait = min(VEHICLE_WAIT, self.deadline.remaining())
         end = time.monotonic() + wait
         while True:
             msg = self.recv({"HEARTBEAT"}, end - time.monotonic(), any_source=True)
             if msg is None:
+                if self.target_system:
+                    raise LinkTimeoutError(
+                        f"vehicle on {self.url} still booting after {wait:.3g} s"
+                        " (HEARTBEAT system_status MAV_STATE_BOOT)"
+                    )
                 raise LinkTimeoutError(
                     f"no vehicle: no autopilot heartbeat on {self.url} within {wait:.3g} s"
                 )
+            if self.target_system and not self._from_vehicle(msg):
+                continue
             if msg.type != mavlink.MAV_TYPE_GCS and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
                 self.target_system = msg.get_srcSystem()
                 self.target_component = msg.get_srcComponent()
                 self.autopilot = autopilot_from_heartbeat(msg.autopilot)
-                return self.autopilot
+                if msg.system_status != mavlink.MAV_STATE_BOOT:
+                    return self.autopilot
 
     def recv(self, types: set[str], timeout: float, any_source: bool = False) -> Any | None:
         """The next message of one of ``types`` from the vehicle, or ``None`` after ``timeout``.
@@ -81,16 +104,20 @@ class MavlinkLink:
             left = end - time.monotonic()
             if left <= 0:
                 return None
-            msg = self.conn.recv_match(
-                type=list(types), blocking=True, timeout=min(left, POLL_SLICE)
-            )
+            try:
+                msg = self.conn.recv_match(
+                    type=list(types), blocking=True, timeout=min(left, POLL_SLICE)
+                )
+            except OSError as err:
+                self._closed_by_vehicle(err)
             if msg is None:
                 continue
-            if any_source or (
-                msg.get_srcSystem() == self.target_system
-                and msg.get_srcComponent() == self.target_component
-            ):
+            if any_source or self._from_vehicle(msg):
                 return msg
+
+    def _from_vehicle(self, msg: Any) -> bool:
+        return (msg.get_srcSystem() == self.target_system
+                and msg.get_srcComponent() == self.target_component)
 
     def _heartbeat_if_due(self) -> None:
         now = time.monotonic()
@@ -99,6 +126,16 @@ class MavlinkLink:
             self.conn.mav.heartbeat_send(
                 mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
             )
+
+    def _checked_write(self, buf: bytes) -> None:
+        try:
+            self._write(buf)
+        except OSError as err:
+            self._closed_by_vehicle(err)
+
+    def _closed_by_vehicle(self, err: OSError | None = None) -> NoReturn:
+        reason = (err.strerror or str(err)) if err is not None else "connection closed"
+        raise LinkTimeoutError(f"link lost: {self.url}: {reason}")
 
     def close(self) -> None:
         self.conn.close()

@@ -158,7 +158,8 @@ def _upload_verified(
             continue
         read_back = _retry(lambda: vehicle.download(mission_type), attempts, deadline)
         try:
-            verify_items(items, from_wire(read_back, family, mission_type)[0], KIND[mission_type])
+            verify_items(items, from_wire(read_back, family, mission_type)[0], KIND[mission_type],
+                         family, mission_type)
         except VerificationError:
             if ack_lost is None:
                 raise  # a completed upload that reads back different: report it

@@ -3,6 +3,10 @@
 ArduPilot keeps its home position at mission seq 0, so a mission upload carries a
 home item there and real items start at seq 1; PX4 and generic autopilots take the
 first real item at seq 0. Fence and rally lists never carry a home item.
+
+Frames go out in their float form (``MAV_FRAME_GLOBAL_RELATIVE_ALT`` 3, not the ``_INT``
+6 that MAVLink deprecated in 2024), as QGroundControl sends them; what comes back is
+turned into the model's ``_INT`` frames whichever form the vehicle reports.
 """
 
 from __future__ import annotations
@@ -17,6 +21,8 @@ from ..mission.item import (
     MAV_MISSION_TYPE_MISSION,
     MissionItem,
     deg_to_e7,
+    float_frame,
+    int_frame,
 )
 from ..mission.model import Home
 
@@ -51,7 +57,8 @@ def to_wire(
     the input is the model's list (seq from 0, never a home item), so there is never
     more than one home item.
     """
-    typed = [replace(item, mission_type=mission_type) for item in items]
+    typed = [replace(item, mission_type=mission_type, frame=float_frame(item.frame))
+             for item in items]
     if autopilot == "ardupilot" and mission_type == MAV_MISSION_TYPE_MISSION:
         typed = [home_item(home), *typed]
     return [replace(item, seq=seq) for seq, item in enumerate(typed)]
@@ -68,4 +75,5 @@ def from_wire(
     if autopilot == "ardupilot" and mission_type == MAV_MISSION_TYPE_MISSION and items:
         first, items = items[0], items[1:]
         home = Home(lat=first.lat, lon=first.lon, alt=first.z)
-    return [replace(item, seq=seq) for seq, item in enumerate(items)], home
+    return [replace(item, seq=seq, frame=int_frame(item.frame))
+            for seq, item in enumerate(items)], home

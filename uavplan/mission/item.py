@@ -37,6 +37,27 @@ MAV_MISSION_TYPE_FENCE = mavlink.MAV_MISSION_TYPE_FENCE
 MAV_MISSION_TYPE_RALLY = mavlink.MAV_MISSION_TYPE_RALLY
 
 
+# The float-coordinate frames and their _INT twins mean the same; MAVLink's common.xml
+# deprecated the _INT ones in 2024. Files and the wire carry the float frames (as
+# QGroundControl does), the model the _INT frames; vehicles report either.
+_INT_FRAME = {
+    MAV_FRAME_GLOBAL: MAV_FRAME_GLOBAL_INT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT: MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+}
+_FLOAT_FRAME = {int_frame: float_frame for float_frame, int_frame in _INT_FRAME.items()}
+
+
+def int_frame(frame: int) -> int:
+    """``frame`` as its ``_INT`` twin (3 → 6, 0 → 5, 10 → 11); others unchanged."""
+    return _INT_FRAME.get(frame, frame)
+
+
+def float_frame(frame: int) -> int:
+    """``frame`` as its float twin (6 → 3, 5 → 0, 11 → 10); others unchanged."""
+    return _FLOAT_FRAME.get(frame, frame)
+
+
 @dataclass(frozen=True)
 class MissionItem:
     """One ``MISSION_ITEM_INT``.
@@ -84,13 +105,15 @@ class MissionItem:
     def params(self) -> tuple[float, float, float, float]:
         return (self.param1, self.param2, self.param3, self.param4)
 
-    def same_as(self, other: MissionItem, alt_tol: float = 1e-3, param_tol: float = 1e-4) -> bool:
-        """Equal for upload verification: ints exact, floats within tolerance, NaN == NaN."""
+    def same_as(self, other: MissionItem, alt_tol: float = 1e-3, param_tol: float = 1e-6) -> bool:
+        """Equal as ``MISSION_ITEM_INT``: ints exact, altitude within ``alt_tol`` m,
+        params within ``param_tol`` relative (float32 precision), NaN == NaN."""
         ints = ("seq", "frame", "command", "autocontinue", "x", "y", "mission_type")
         if any(getattr(self, k) != getattr(other, k) for k in ints):
             return False
         pairs = [(self.z, other.z, alt_tol)] + [
-            (a, b, param_tol) for a, b in zip(self.params, other.params, strict=True)
+            (a, b, param_tol * max(1.0, abs(a)))
+            for a, b in zip(self.params, other.params, strict=True)
         ]
         return all(_close(a, b, tol) for a, b, tol in pairs)
 
@@ -103,4 +126,4 @@ def deg_to_e7(degrees: float) -> int:
 def _close(a: float, b: float, tol: float) -> bool:
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
-    return abs(a - b) <= tol * max(1.0, abs(a))
+    return abs(a - b) <= tol

@@ -3,28 +3,12 @@
 from __future__ import annotations
 
 from ...errors import InputError
-from ..item import (
-    MAV_FRAME_GLOBAL,
-    MAV_FRAME_GLOBAL_INT,
-    MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-)
+from ..item import float_frame, int_frame
 
 
 class MissionFileError(InputError):
     """A mission file is unreadable or malformed; the message names file and line or key."""
 
-
-# QGroundControl and Mission Planner store the float-coordinate frames; on the wire
-# (MISSION_ITEM_INT) and in the model they are the _INT frames with the same meaning.
-_FILE_FRAME = {
-    MAV_FRAME_GLOBAL_INT: MAV_FRAME_GLOBAL,
-    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: MAV_FRAME_GLOBAL_TERRAIN_ALT,
-}
-_MODEL_FRAME = {file: model for model, file in _FILE_FRAME.items()}
 
 # MAV_AUTOPILOT values of QGC's "firmwareType"
 FIRMWARE_TYPES = {"generic": 0, "ardupilot": 3, "px4": 12}
@@ -33,14 +17,10 @@ VEHICLE_TYPES = {"generic": 0, "fixedwing": 1, "multirotor": 2, "rover": 10, "vt
 _MULTIROTOR_TYPES = (2, 3, 4, 13, 14, 15)  # quad, coaxial, heli, hexa, octo, tri
 
 
-def file_frame(frame: int) -> int:
-    """The frame a .plan / .waypoints file stores for model frame ``frame``."""
-    return _FILE_FRAME.get(frame, frame)
-
-
-def model_frame(frame: int) -> int:
-    """The model (MISSION_ITEM_INT) frame for a file's ``frame``."""
-    return _MODEL_FRAME.get(frame, frame)
+# QGroundControl and Mission Planner store the float-coordinate frames, the model the
+# _INT frames with the same meaning.
+file_frame = float_frame
+model_frame = int_frame
 
 
 def firmware_name(firmware_type: int) -> str:

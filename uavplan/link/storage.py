@@ -1,0 +1,104 @@
+"""What an autopilot keeps of a mission item: the read-back a verified upload must match.
+
+Measured by uploading items to ArduPilot Copter SITL (upstream 90700977c5, 2025-10) and
+PX4 v1.16.0 SITL and reading them back; ``tests/test_sitl_upload.py`` keeps it true.
+
+* Every autopilot: floats travel as float32; ``current`` is the vehicle's own state, not
+  the mission's; a frame and its ``_INT`` twin mean the same and either may come back
+  (ArduPilot answers 3 for 6, PX4 5 for 0); an item without a position
+  (``MAV_FRAME_MISSION``: ``DO_*``, ``RETURN_TO_LAUNCH``) keeps no frame; fence and rally
+  items keep no ``autocontinue``.
+* ArduPilot: altitudes in whole centimetres, truncated (``int32(float32(z) * 100)``);
+  ``NAV_WAYPOINT`` keeps its hold time (param1) in whole seconds and not params 2-4
+  (Copter's acceptance radius is ``WPNAV_RADIUS``); ``NAV_TAKEOFF`` drops param4 and
+  ``NAV_LAND`` reports param4 as 1.
+* PX4: ``NAV_WAYPOINT`` drops param3 (pass-through radius).
+
+Anything else must come back equal: latitude and longitude exactly (int32 1e-7 deg),
+altitude within :data:`ALT_TOLERANCE` after the autopilot's own rounding, params within
+:data:`PARAM_TOLERANCE` (relative; NaN equals NaN).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..mission.item import (
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_MISSION,
+    MAV_MISSION_TYPE_MISSION,
+    MissionItem,
+    int_frame,
+)
+
+ALT_TOLERANCE = 1e-3  # m, after the autopilot's rounding; well inside the 2 cm export margin
+PARAM_TOLERANCE = 1e-6  # relative: float32 keeps ~7 significant digits
+FIELDS = (
+    "frame", "command", "autocontinue", "param1", "param2", "param3", "param4",
+    "x", "y", "z",
+)
+_DROPPED = {  # params an autopilot does not keep, per command
+    "ardupilot": {
+        MAV_CMD_NAV_TAKEOFF: ("param4",),
+        MAV_CMD_NAV_WAYPOINT: ("param2", "param3", "param4"),
+        MAV_CMD_NAV_LAND: ("param4",),
+    },
+    "px4": {MAV_CMD_NAV_WAYPOINT: ("param3",)},
+}
+
+
+def stored(item: MissionItem, autopilot: str) -> MissionItem:
+    """``item`` rounded as ``autopilot`` stores it (ArduPilot: centimetre altitude and whole
+    seconds of hold); the fields it does not keep are left as they are."""
+    if autopilot != "ardupilot":
+        return item
+    z = item.z
+    if item.frame != MAV_FRAME_MISSION and math.isfinite(z):
+        z = math.trunc(float(np.float32(z) * np.float32(100.0))) / 100.0
+    hold = item.param1
+    if item.command == MAV_CMD_NAV_WAYPOINT and math.isfinite(hold):
+        hold = float(math.trunc(hold))
+    return replace(item, z=z, param1=hold)
+
+
+def kept_fields(item: MissionItem, autopilot: str, mission_type: int) -> tuple[str, ...]:
+    """The fields of ``item`` that ``autopilot`` keeps and a read-back must match."""
+    dropped = set(_DROPPED.get(autopilot, {}).get(item.command, ()))
+    if item.frame == MAV_FRAME_MISSION:
+        dropped.add("frame")
+    if mission_type != MAV_MISSION_TYPE_MISSION:
+        dropped.add("autocontinue")
+    return tuple(name for name in FIELDS if name not in dropped)
+
+
+def differences(
+    sent: MissionItem, vehicle: MissionItem, autopilot: str, mission_type: int,
+) -> list[str]:
+    """``field sent→vehicle`` for each field the vehicle should hold but does not."""
+    expected = stored(sent, autopilot)
+    return [
+        f"{name} {getattr(sent, name)!r}→{getattr(vehicle, name)!r}"
+        for name in kept_fields(sent, autopilot, mission_type)
+        if not _same(name, getattr(expected, name), getattr(vehicle, name))
+    ]
+
+
+def _same(name: str, ours: float, theirs: float) -> bool:
+    if name == "frame":
+        return int_frame(int(ours)) == int_frame(int(theirs))
+    if name == "z":
+        return _close(ours, theirs, ALT_TOLERANCE)
+    if name.startswith("param"):
+        return _close(ours, theirs, PARAM_TOLERANCE * max(1.0, abs(ours)))
+    return ours == theirs
+
+
+def _close(a: float, b: float, tol: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs(a - b) <= tol
