@@ -9,7 +9,9 @@ maps its results onto uavplan's errors.
 from __future__ import annotations
 
 import contextlib
+import json
 import threading
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -22,6 +24,7 @@ from mavsdk import (
     MavsdkError,
     log_subscribe,
 )
+from mavsdk.plugins.mavlink_direct import MavlinkDirect
 from mavsdk.plugins.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
 
@@ -37,6 +40,8 @@ from .deadline import Deadline
 from .protocol import KIND, Progress
 from .url import LinkUrl
 
+MAV_STATE_BOOT = 1
+MAV_AUTOPILOT_INVALID = 8
 # Results that mean the link, not the vehicle's judgement, failed.
 LINK_FAILURES = {
     MissionRawResult.TIMEOUT, MissionRawResult.NO_SYSTEM, MissionRawResult.BUSY,
@@ -60,16 +65,41 @@ class MavsdkMissions:
             if result != ConnectionResult.SUCCESS:
                 raise InputError(f"cannot open {url} with MAVSDK: {result.name}")
             wait = max(min(VEHICLE_WAIT, deadline.remaining()), 0.1)
+            end = time.monotonic() + wait
             system = self._mavsdk.first_autopilot(wait)
             if system is None:
                 raise LinkTimeoutError(
                     f"no vehicle: no autopilot heartbeat on {url} within {wait:.3g} s"
                 )
+            self._wait_booted(system, end - time.monotonic(), wait)
             self.autopilot = AUTOPILOT_NAMES.get(system.autopilot_type(), "generic")
             self._raw = MissionRaw(system)
         except BaseException:
             self._mavsdk.destroy()
             raise
+
+    def _wait_booted(self, system: Any, left: float, wait: float) -> None:
+        """Wait until the autopilot's HEARTBEAT leaves ``MAV_STATE_BOOT`` (see
+        :meth:`uavplan.link.connection.MavlinkLink.wait_vehicle` for why)."""
+        booted = threading.Event()
+
+        def heartbeat(message: Any, _user_data: Any) -> None:
+            fields = json.loads(message.fields_json)
+            if fields.get("autopilot") != MAV_AUTOPILOT_INVALID and (
+                fields.get("system_status") != MAV_STATE_BOOT
+            ):
+                booted.set()
+
+        direct = MavlinkDirect(system)
+        subscription = direct.subscribe_message("HEARTBEAT", heartbeat)
+        try:
+            if not booted.wait(max(left, 0.0)):
+                raise LinkTimeoutError(
+                    f"vehicle on {self.url} still booting after {wait:.3g} s"
+                    " (HEARTBEAT system_status MAV_STATE_BOOT)"
+                )
+        finally:
+            direct.unsubscribe_message(subscription)
 
     def upload(
         self, items: list[MissionItem], mission_type: int, first_index: int = 0,
