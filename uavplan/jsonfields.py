@@ -2,6 +2,12 @@
 
 Shared by the scenario loader and the ``.plan`` reader: every fault raises the
 reader's error class with a one-line ``"{source}: {field}: {fault}"`` message.
+
+Decoding is stricter than :func:`json.loads`: a key twice in one object is an
+error, integers of more than :data:`MAX_INTEGER_DIGITS` digits are kept as
+:class:`HugeInteger` (so no field accepts them, and Python's 4,300-digit
+int-string limit is never hit), and nesting too deep for the decoder is an error,
+not a ``RecursionError``.
 """
 
 from __future__ import annotations
@@ -11,6 +17,36 @@ import math
 from typing import Any, NoReturn
 
 from .errors import InputError
+
+MAX_INTEGER_DIGITS = 20  # 2**64 has 20 digits; no field holds a larger integer
+
+
+class HugeInteger:
+    """A JSON integer too long for any field: only its digit count is kept."""
+
+    def __init__(self, text: str):
+        self.digits = len(text.lstrip("-"))
+
+    def __repr__(self) -> str:
+        return f"a {self.digits}-digit integer"
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str):
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    obj: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in obj:
+            raise _DuplicateKey(key)
+        obj[key] = value
+    return obj
+
+
+def _integer(text: str) -> int | HugeInteger:
+    return int(text) if len(text.lstrip("-")) <= MAX_INTEGER_DIGITS else HugeInteger(text)
 
 
 class FieldReader:
@@ -23,18 +59,29 @@ class FieldReader:
     def decode(self, text: str) -> Any:
         """JSON ``text`` decoded; a syntax fault names the line and column."""
         try:
-            return json.loads(text)
+            return json.loads(text, object_pairs_hook=_unique_keys, parse_int=_integer)
         except json.JSONDecodeError as err:
             self.fail("", f"not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})")
+        except _DuplicateKey as err:
+            self.fail(shown(err.key), "duplicate key (a JSON object holds each key once)")
+        except RecursionError:
+            self.fail("", "not a usable JSON document: nested too deeply")
 
     def fail(self, where: str, message: str) -> NoReturn:
         prefix = f"{self.source}: {where}: " if where else f"{self.source}: "
         raise self.error(prefix + message)
 
-    def obj(self, value: Any, where: str, required: tuple[str, ...] = ()) -> dict:
-        """``value`` as an object holding every key in ``required``."""
+    def obj(self, value: Any, where: str, required: tuple[str, ...] = (),
+            allowed: tuple[str, ...] | None = None) -> dict:
+        """``value`` as an object holding every key in ``required`` and, when
+        ``allowed`` is given, no key outside ``required`` + ``allowed``."""
         if not isinstance(value, dict):
             self.fail(where, f"expected an object, got {kind(value)}")
+        if allowed is not None:
+            unknown = sorted(set(value) - set(required) - set(allowed))
+            if unknown:
+                name = shown(unknown[0])
+                self.fail(f"{where}.{name}" if where else name, "unknown key")
         for key in required:
             self.key(value, key, where)
         return value
@@ -50,16 +97,35 @@ class FieldReader:
         """A JSON number as float; ``null`` is NaN when ``nullable``."""
         if value is None and nullable:
             return math.nan
+        if isinstance(value, HugeInteger):
+            self.fail(where, f"{value!r} is far out of range")
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(where, f"expected a number, got {kind(value)}")
         if finite and not math.isfinite(value):
             self.fail(where, f"expected a finite number, got {value}")
         return float(value)
 
-    def integer(self, value: Any, where: str) -> int:
+    def integer(self, value: Any, where: str, low: int | None = None,
+                high: int | None = None) -> int:
+        """A JSON integer, within [``low``, ``high``] when they are given."""
+        if isinstance(value, HugeInteger):
+            self.fail(where, f"{value!r} is far out of range")
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(where, f"expected an integer, got {kind(value)}")
+        if (low is not None and value < low) or (high is not None and value > high):
+            self.fail(where, f"{value} is outside {low}..{high}")
         return value
+
+    def bounded(self, value: Any, where: str, low: float, high: float, what: str = "",
+                nullable: bool = False) -> float:
+        """A finite number in [``low``, ``high``] (NaN for ``null`` when ``nullable``)."""
+        number = self.number(value, where, nullable, finite=not nullable)
+        if nullable and math.isnan(number):
+            return number
+        if not math.isfinite(number) or not low <= number <= high:
+            self.fail(where, f"{what + ' ' if what else ''}{number:g} is outside"
+                      f" [{low:g}, {high:g}]")
+        return number
 
     def numbers(self, value: Any, where: str, count: int, nullable: bool = False,
                 finite: bool = False) -> list[float]:
@@ -75,4 +141,28 @@ def kind(value: Any) -> str:
     names = {dict: "an object", list: "a list", str: "a string", bool: "a boolean"}
     if value is None:
         return "null"
+    if isinstance(value, HugeInteger):
+        return repr(value)
     return names.get(type(value), f"{type(value).__name__} {value!r}")
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every NaN or infinite float replaced by ``None`` (JSON ``null``)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(item) for item in value]
+    return value
+
+
+def json_text(value: Any, **options: Any) -> str:
+    """RFC 8259 JSON text of ``value`` and a newline: NaN and infinity become ``null``
+    (``json.dumps`` would write ``NaN``/``Infinity``, which other readers reject)."""
+    return json.dumps(json_safe(value), allow_nan=False, **options) + "\n"
+
+
+def shown(text: str, limit: int = 40) -> str:
+    """``text`` cut to ``limit`` characters for an error message (keys may be huge)."""
+    return text if len(text) <= limit else text[:limit] + "..."

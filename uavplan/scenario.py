@@ -19,6 +19,10 @@ z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
 ``bounds.min[2] == bounds.max[2]`` the scenario is planar and planned in 2D at
 that altitude. Every fault raises :class:`~uavplan.errors.ScenarioError` whose
 message names the file, the field and the fault.
+
+Every number is bounded to a physical range at load time, so nothing downstream
+(numpy, pymap3d, the swarm's arrays) meets an overflow or a size it cannot
+allocate: see :data:`LIMITS` and :data:`PLANNER_LIMITS`.
 """
 
 from __future__ import annotations
@@ -30,9 +34,22 @@ from typing import Any
 import numpy as np
 
 from .errors import ScenarioError
-from .jsonfields import FieldReader, kind
+from .fileio import read_input
+from .jsonfields import FieldReader, kind, shown
 
 ALGORITHMS = ("npso", "wpso", "cpso")
+
+MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
+MAX_LENGTH = 1e6  # m: NFZ radius and clearance
+ALTITUDE_RANGE = (-500.0, 10_000.0)  # m AMSL: origin.alt (Dead Sea shore to 10 km)
+# Largest planner settings accepted. They bound memory (the swarm evaluates
+# particles x samples path segments at once, ~1 KB each with the zone tests) and
+# are far above any real use (the paper: 200 particles, 150 iterations).
+PLANNER_LIMITS = {"particles": 10_000, "iterations": 100_000, "handles": 50, "samples": 5_000}
+PLANNER_MINIMA = {"particles": 1, "iterations": 1, "handles": 1, "samples": 8}
+MAX_SWARM_SEGMENTS = 4_000_000  # particles x samples (default samples count as 400)
+DEFAULT_SAMPLES_BOUND = 400  # the largest M the planner chooses by itself
+MAX_SEED = 2**64 - 1  # numpy's SeedSequence takes any non-negative integer; 64 bits suffice
 
 
 @dataclass(frozen=True)
@@ -116,10 +133,7 @@ _REQUIRED = ("origin", "bounds", "start", "goal")
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario JSON file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ScenarioError(f"{path}: cannot read scenario: {_reason(err)}") from None
+    text = read_input(path, "scenario", ScenarioError)
     if not text.strip():
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
     return parse_scenario(_Validator(str(path)).decode(text), source=str(path))
@@ -132,7 +146,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         v.fail("", f"expected a JSON object, got {kind(data)}")
     unknown = sorted(set(data) - _KEYS)
     if unknown:
-        v.fail(unknown[0], "unknown key")
+        v.fail(shown(unknown[0]), "unknown key")
     for key in _REQUIRED:
         if key not in data:
             v.fail(key, "missing required key")
@@ -141,16 +155,12 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     if not isinstance(name, str):
         v.fail("name", f"expected a string, got {kind(name)}")
 
-    origin = v.obj(data["origin"], "origin", required=("lat", "lon", "alt"))
-    lat = v.number(origin["lat"], "origin.lat")
-    lon = v.number(origin["lon"], "origin.lon")
-    alt = v.number(origin["alt"], "origin.alt")
-    if not -90.0 <= lat <= 90.0:
-        v.fail("origin.lat", f"latitude {lat} is outside [-90, 90] degrees")
-    if not -180.0 <= lon <= 180.0:
-        v.fail("origin.lon", f"longitude {lon} is outside [-180, 180] degrees")
+    origin = v.obj(data["origin"], "origin", required=("lat", "lon", "alt"), allowed=())
+    lat = v.bounded(origin["lat"], "origin.lat", -90.0, 90.0, "latitude")
+    lon = v.bounded(origin["lon"], "origin.lon", -180.0, 180.0, "longitude")
+    alt = v.bounded(origin["alt"], "origin.alt", *ALTITUDE_RANGE, "altitude (m AMSL)")
 
-    bounds = v.obj(data["bounds"], "bounds", required=("min", "max"))
+    bounds = v.obj(data["bounds"], "bounds", required=("min", "max"), allowed=())
     bmin = v.vec3(bounds["min"], "bounds.min")
     bmax = v.vec3(bounds["max"], "bounds.max")
     for axis, (lo, hi) in enumerate(zip(bmin, bmax, strict=True)):
@@ -162,6 +172,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     clearance = v.number(data.get("clearance", 0.0), "clearance")
     if clearance < 0:
         v.fail("clearance", f"must be >= 0 m (got {clearance:g})")
+    v.bounded(clearance, "clearance", 0.0, MAX_LENGTH, "clearance (m)")
 
     nfz = data.get("nfz", [])
     if not isinstance(nfz, list):
@@ -170,11 +181,12 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     radii = np.zeros(len(nfz))
     for i, zone in enumerate(nfz):
         where = f"nfz[{i}]"
-        zone = v.obj(zone, where, required=("center", "radius"))
+        zone = v.obj(zone, where, required=("center", "radius"), allowed=())
         centers[i] = v.vec3(zone["center"], f"{where}.center")
         radii[i] = v.number(zone["radius"], f"{where}.radius")
         if radii[i] <= 0:
             v.fail(f"{where}.radius", f"must be > 0 m (got {radii[i]:g})")
+        v.bounded(radii[i], f"{where}.radius", 0.0, MAX_LENGTH, "radius (m)")
 
     points = {}
     for key in ("start", "goal"):
@@ -194,11 +206,8 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
 
     settings = PlannerSettings()
     if "planner" in data:
-        raw = v.obj(data["planner"], "planner", required=())
-        known = {f.name for f in fields(PlannerSettings)}
-        bad = sorted(set(raw) - known)
-        if bad:
-            v.fail(f"planner.{bad[0]}", "unknown key")
+        known = tuple(f.name for f in fields(PlannerSettings))
+        raw = v.obj(data["planner"], "planner", required=(), allowed=known)
         settings = PlannerSettings(**{**settings.__dict__, **raw})
     _check_planner(settings, source)
 
@@ -219,22 +228,29 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
 
 def _check_planner(settings: PlannerSettings, source: str) -> None:
     v = _Validator(source)
-    if settings.algorithm not in ALGORITHMS:
-        v.fail(
-            "planner.algorithm",
-            f"unknown algorithm {settings.algorithm!r} (choose {', '.join(ALGORITHMS)})",
-        )
-    minimum = {"particles": 1, "iterations": 1, "handles": 1, "samples": 8}
-    for key, low in minimum.items():
+    if not isinstance(settings.algorithm, str) or settings.algorithm not in ALGORITHMS:
+        shown_name = (repr(shown(settings.algorithm)) if isinstance(settings.algorithm, str)
+                      else kind(settings.algorithm))
+        v.fail("planner.algorithm",
+               f"unknown algorithm {shown_name} (choose {', '.join(ALGORITHMS)})")
+    for key, low in PLANNER_MINIMA.items():
         value = getattr(settings, key)
         if value is None and key in ("handles", "samples"):
             continue
-        if not isinstance(value, int) or isinstance(value, bool):
-            v.fail(f"planner.{key}", f"expected an integer, got {kind(value)}")
+        v.integer(value, f"planner.{key}")
         if value < low:
             v.fail(f"planner.{key}", f"must be >= {low} (got {value})")
-    if not isinstance(settings.seed, int) or isinstance(settings.seed, bool):
-        v.fail("planner.seed", f"expected an integer, got {kind(settings.seed)}")
+        if value > PLANNER_LIMITS[key]:
+            v.fail(f"planner.{key}", f"{value} is more than the largest accepted,"
+                   f" {PLANNER_LIMITS[key]}")
+    segments = settings.particles * (settings.samples or DEFAULT_SAMPLES_BOUND)
+    if segments > MAX_SWARM_SEGMENTS:
+        v.fail("planner", f"particles x samples = {settings.particles} x"
+               f" {settings.samples or DEFAULT_SAMPLES_BOUND} is more than the largest"
+               f" accepted, {MAX_SWARM_SEGMENTS:,} (the swarm's arrays would not fit in memory)")
+    v.integer(settings.seed, "planner.seed")
+    if not 0 <= settings.seed <= MAX_SEED:
+        v.fail("planner.seed", f"{settings.seed} is outside 0..2**64-1")
 
 
 class _Validator(FieldReader):
@@ -249,13 +265,14 @@ class _Validator(FieldReader):
         return super().number(value, where, nullable, finite)
 
     def vec3(self, value: Any, where: str) -> np.ndarray:
-        """[x, y, z] in metres."""
-        return np.array(self.numbers(value, where, 3, finite=True))
+        """[x, y, z] in metres, each within +-MAX_COORDINATE."""
+        xyz = np.array(self.numbers(value, where, 3, finite=True))
+        for axis, x in enumerate(xyz):
+            if abs(x) > MAX_COORDINATE:
+                self.fail(f"{where}[{axis}]", f"{x:g} m is outside [-{MAX_COORDINATE:g},"
+                          f" {MAX_COORDINATE:g}] m")
+        return xyz
 
 
 def _fmt(p: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:g}" for x in p) + "]"
-
-
-def _reason(err: Exception) -> str:
-    return getattr(err, "strerror", None) or str(err)
