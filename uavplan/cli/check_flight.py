@@ -42,11 +42,11 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet):
     bounds, 2 unreadable log, scenario or mission file.
 
     \b
-    Examples:
-      uavplan check-flight flight.tlog missions/irchel-park.json
-      uavplan check-flight 00000001.BIN missions/irchel-park.json \\
-          --mission missions/irchel-park.waypoints --altitude relative
-      uavplan check-flight log_0_2026-1-1-12-00-00.ulg missions/irchel-park.json -q
+    Examples (the logs are the test suite's; nfz.tlog flies through five NFZ):
+      uavplan check-flight tests/flightlogs/clean.tlog missions/irchel-park.json
+      uavplan check-flight tests/flightlogs/clean.ulg missions/irchel-park.json \\
+          --mission missions/irchel-park.plan --altitude relative
+      uavplan check-flight tests/flightlogs/nfz.tlog missions/irchel-park.json -q
     """
     loaded_scenario = load_scenario(scenario)
     track = read_track(log)
@@ -98,8 +98,9 @@ def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
             lines.append(f"nfz[{zone.zone}]: min clearance {zone.clearance:.3f} m at"
                          f" t={zone.time:.1f} s, {_fmt(zone.position)}")
         if report.excursions:
-            lines.append(f"bounds: outside for {report.time_outside:.1f} s in"
-                         f" {len(report.excursions)} stretch(es)")
+            count = len(report.excursions)
+            lines.append(f"bounds: outside for {report.time_outside:.1f} s in {count}"
+                         f" stretch{'es' if count > 1 else ''}")
         else:
             lines.append("bounds: inside throughout")
         deviation = report.deviation

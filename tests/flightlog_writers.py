@@ -1,0 +1,166 @@
+"""Test-only writers of the three flight-log formats ``uavplan.flightlog`` reads.
+
+- ``.tlog``: each record is the big-endian µs UNIX time it was received and the
+  MAVLink packet, exactly as MAVProxy writes it (``struct.pack('>Q', usec) +
+  msg.pack(mav)``), packets built by pymavlink.
+- DataFlash ``.bin``: ArduPilot's record layout, 0xA3 0x95, message id, packed
+  little-endian payload; an ``FMT`` record (id 128, ``BBnNZ``: type, length, name[4],
+  format[16], columns[64]) defines every message first, ``FMT`` itself included. ``POS``
+  is ArduPilot's ``QLLfff`` (TimeUS, Lat/Lng 1e-7 deg, Alt m AMSL, RelHomeAlt,
+  RelOriginAlt m).
+- ULog ``.ulg`` (PX4's spec, docs.px4.io "ULog File Format"): 16-byte header
+  (``ULog`` 0x01 0x12 0x35, version 1, µs timestamp), a flag-bits ``B`` message,
+  format ``F`` definitions, then ``A`` subscriptions and ``D`` data; every message is
+  u16 size, u8 type, payload.
+
+A *flight* is an (N, 5) array of time since boot s, lat deg, lon deg, alt m AMSL,
+altitude above home m.
+"""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from uavplan.geodesy import local2geodetic
+from uavplan.scenario import Origin
+
+BOOT_UNIX = 1_760_000_000.0  # s: the UNIX time the simulated autopilot booted
+
+
+def fly(waypoints: np.ndarray, origin: Origin, speed: float = 5.0, rate: float = 10.0,
+        ground: float = 0.0, wait: float = 5.0, home_alt: float | None = None) -> np.ndarray:
+    """A flight along local ENU ``waypoints`` (m) at ``speed`` m/s, sampled at ``rate`` Hz.
+
+    ``wait`` s on the ground before and after; ``ground`` is the local z of the
+    ground the vehicle stands on; altitude above home is measured from ``home_alt``
+    (default the first waypoint's AMSL altitude, where it armed).
+    """
+    waypoints = np.asarray(waypoints, dtype=float)
+    legs = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    arrive = np.concatenate([[wait], wait + np.cumsum(legs) / speed])
+    times = np.arange(0.0, arrive[-1] + wait, 1.0 / rate) + 3.0  # boots 3 s before the log
+    local = np.column_stack([np.interp(times - 3.0, arrive, waypoints[:, i]) for i in range(3)])
+    local[:, 2] += ground - waypoints[0, 2]
+    geo = local2geodetic(local, origin)
+    home = geo[0, 2] if home_alt is None else home_alt
+    return np.column_stack([times, geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 2] - home])
+
+
+def write_tlog(path: Path, flight: np.ndarray, system: int = 1, component: int = 1,
+               heartbeat: bool = True) -> None:
+    """``flight`` as GLOBAL_POSITION_INT (and a 1 Hz HEARTBEAT) in a MAVProxy-style tlog."""
+    mav = mavlink2.MAVLink(None, srcSystem=system, srcComponent=component)
+    out = bytearray()
+    last_beat = -np.inf
+    for t, lat, lon, alt, rel in flight:
+        usec = int(round((BOOT_UNIX + t) * 1e6))
+        if heartbeat and t - last_beat >= 1.0:
+            beat = mav.heartbeat_encode(2, 3, 0, 0, 3)
+            out += struct.pack(">Q", usec) + beat.pack(mav)
+            last_beat = t
+        msg = mav.global_position_int_encode(
+            int(round(t * 1e3)), int(round(lat * 1e7)), int(round(lon * 1e7)),
+            int(round(alt * 1e3)), int(round(rel * 1e3)), 0, 0, 0, 65535)
+        out += struct.pack(">Q", usec) + msg.pack(mav)
+    path.write_bytes(bytes(out))
+
+
+_FMT_ID = 128
+_FMT_LAYOUT = "<BBB4s16s64s"  # after the 2-byte head: id, then type, length, name, format, cols
+
+
+def _fmt_record(msg_id: int, length: int, name: str, fmt: str, columns: str) -> bytes:
+    return b"\xa3\x95" + struct.pack(_FMT_LAYOUT, _FMT_ID, msg_id, length, name.encode(),
+                                     fmt.encode(), columns.encode())
+
+
+def write_dataflash(path: Path, flight: np.ndarray) -> None:
+    """``flight`` as ArduPilot ``POS`` records in a DataFlash ``.bin``."""
+    pos_id, pos_struct = 1, struct.Struct("<Qiifff")
+    out = bytearray()
+    out += _fmt_record(_FMT_ID, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns")
+    out += _fmt_record(pos_id, 3 + pos_struct.size, "POS", "QLLfff",
+                       "TimeUS,Lat,Lng,Alt,RelHomeAlt,RelOriginAlt")
+    for t, lat, lon, alt, rel in flight:
+        out += b"\xa3\x95" + bytes([pos_id]) + pos_struct.pack(
+            int(round(t * 1e6)), int(round(lat * 1e7)), int(round(lon * 1e7)), alt, rel, rel)
+    path.write_bytes(bytes(out))
+
+
+def _ulog_message(kind: bytes, payload: bytes) -> bytes:
+    return struct.pack("<HB", len(payload), kind[0]) + payload
+
+
+def write_ulog(path: Path, flight: np.ndarray, home: bool = True) -> None:
+    """``flight`` as ``vehicle_global_position`` (and, with ``home``, ``home_position``)."""
+    out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", 0))
+    out += _ulog_message(b"B", bytes(8) + bytes(8) + bytes(24))  # no compat/incompat flags
+    out += _ulog_message(b"F", b"vehicle_global_position:uint64_t timestamp;double lat;"
+                               b"double lon;float alt;float eph;")
+    out += _ulog_message(b"F", b"home_position:uint64_t timestamp;double lat;double lon;"
+                               b"float alt;bool valid_alt;")
+    info = b"char[8] sys_name"
+    out += _ulog_message(b"I", bytes([len(info)]) + info + b"PX4_SITL")
+    out += _ulog_message(b"A", struct.pack("<BH", 0, 0) + b"vehicle_global_position")
+    if home:
+        out += _ulog_message(b"A", struct.pack("<BH", 0, 1) + b"home_position")
+        first = flight[0]
+        out += _ulog_message(b"D", struct.pack("<HQddfB", 1, int(first[0] * 1e6) - 1,
+                                               first[1], first[2], first[3] - first[4], 1))
+    for t, lat, lon, alt, _rel in flight:
+        out += _ulog_message(b"D", struct.pack("<HQddff", 0, int(round(t * 1e6)), lat, lon,
+                                               alt, 0.5))
+    path.write_bytes(bytes(out))
+
+
+# The committed fixtures in tests/flightlogs/: name -> local ENU waypoints (m) in
+# missions/irchel-park.json, flown at 5 m/s, logged at 10 Hz. Regenerate with
+#     python tests/flightlog_writers.py
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURES = {
+    # the bundled mission's route (missions/irchel-park.waypoints): clean
+    "clean": None,
+    # start to goal in a straight line, through five NFZ
+    "nfz": [[20, 20, 0], [20, 20, 10], [380, 370, 20], [380, 370, 0]],
+    # out over the east edge and back: 40 m (8 s) outside the bounds
+    "bounds": [[20, 20, 0], [20, 20, 10], [380, 30, 10], [420, 30, 10], [380, 30, 10],
+               [380, 370, 20], [380, 370, 0]],
+}
+
+
+def fixture_flight(name: str) -> np.ndarray:
+    """The flight of fixture ``name`` (see :data:`FIXTURES`)."""
+    from uavplan.mission.formats import read_mission
+    from uavplan.mission.safety import flown_route
+    from uavplan.scenario import load_scenario
+
+    scenario = load_scenario(ROOT / "missions" / "irchel-park.json")
+    route = FIXTURES[name]
+    if route is None:
+        route = flown_route(read_mission(ROOT / "missions" / "irchel-park.waypoints"),
+                            scenario).points
+    return fly(np.array(route, dtype=float), scenario.origin)
+
+
+def write_fixtures(folder: Path) -> list[Path]:
+    """Write every fixture as ``.tlog`` (and ``clean`` also as ``.bin`` and ``.ulg``)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in FIXTURES:
+        flight = fixture_flight(name)
+        written.append(folder / f"{name}.tlog")
+        write_tlog(written[-1], flight)
+        if name == "clean":
+            written += [folder / "clean.bin", folder / "clean.ulg"]
+            write_dataflash(written[-2], flight)
+            write_ulog(written[-1], flight)
+    return written
+
+
+if __name__ == "__main__":
+    for path in write_fixtures(ROOT / "tests" / "flightlogs"):
+        print(path.relative_to(ROOT))
