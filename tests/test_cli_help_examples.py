@@ -19,11 +19,10 @@ def _examples() -> list[tuple[str, list[str]]]:
     found = []
     commands = [("", main)] + [(n, main.get_command(ctx, n)) for n in main.list_commands(ctx)]
     for name, command in commands:
-        lines = (command.help or "").splitlines()
-        for line in lines:
-            text = line.strip()
-            if text.startswith("uavplan "):
-                found.append((name, shlex.split(text)[1:]))
+        text = (command.help or "").replace("\\\n", " ")  # join continued lines
+        for line in text.splitlines():
+            if line.strip().startswith("uavplan "):
+                found.append((name, shlex.split(line.strip())[1:]))
     return found
 
 

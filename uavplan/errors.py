@@ -30,6 +30,10 @@ class ScenarioError(InputError):
     """A scenario file is unreadable or invalid."""
 
 
+class OutputError(InputError):
+    """An output path cannot be written (missing or read-only folder, name too long)."""
+
+
 class NoFeasiblePathError(UavplanError):
     """The planner found no path that clears every NFZ and stays in bounds."""
 

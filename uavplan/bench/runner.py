@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..fileio import write_atomic
+from ..jsonfields import json_text
 from ..planner import plan
 from ..scenario import Scenario, load_scenario
 
@@ -134,7 +135,7 @@ def run_all(
         nonlocal done
         records[record["key"]] = record
         if cache is not None:
-            write_atomic(cache / f"{record['key']}.json", json.dumps(record) + "\n")
+            write_atomic(cache / f"{record['key']}.json", json_text(record))
         done += 1
         progress(done, len(specs))
 

@@ -12,6 +12,7 @@ import click
 
 from ..errors import InputError
 from ..fileio import write_atomic
+from ..scenario import PLANNER_LIMITS
 from .common import progress_bar, report_errors
 
 CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "cost", "length",
@@ -24,11 +25,13 @@ CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "c
               help="Paper case numbers: a list and/or ranges, e.g. 1,2 or 1-4,9.")
 @click.option("--dims", type=click.Choice(["2d", "3d", "both"]), default="both",
               show_default=True, help="Planar cases (the paper's), their 3D twins, or both.")
-@click.option("--seeds", type=click.IntRange(min=1), default=5, show_default=True,
+@click.option("--seeds", type=click.IntRange(1, 10_000), default=5, show_default=True,
               help="Seeds per case and algorithm (the paper used 5; 30 for statistics).")
 @click.option("--peers", is_flag=True, help="Also run pyswarms and OMPL (the bench extra).")
-@click.option("--particles", type=click.IntRange(min=2), help="Override every case's swarm size.")
-@click.option("--iterations", type=click.IntRange(min=1), help="Override every case's iterations.")
+@click.option("--particles", type=click.IntRange(2, PLANNER_LIMITS["particles"]),
+              help="Override every case's swarm size.")
+@click.option("--iterations", type=click.IntRange(1, PLANNER_LIMITS["iterations"]),
+              help="Override every case's iterations.")
 @click.option("--missions", type=click.Path(file_okay=False, path_type=Path),
               default=Path("missions/paper"), show_default=True, help="Folder of caseNN.json.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path),
@@ -36,7 +39,7 @@ CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "c
 @click.option("--cache", type=click.Path(file_okay=False, path_type=Path),
               help="Per-run JSON cache [MISSIONS/.cache].")
 @click.option("--fresh", is_flag=True, help="Ignore cached runs (they are still rewritten).")
-@click.option("--jobs", type=click.IntRange(min=1), help="Parallel processes [all cores].")
+@click.option("--jobs", type=click.IntRange(1, 1024), help="Parallel processes [all cores].")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 @report_errors

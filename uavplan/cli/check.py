@@ -14,8 +14,8 @@ from .common import report_errors
 
 
 @click.command("check")
-@click.argument("mission", type=click.Path(dir_okay=False, path_type=Path))
-@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("mission", type=click.Path(path_type=Path))
+@click.argument("scenario", type=click.Path(path_type=Path))
 @report_errors
 def check_command(mission, scenario):
     """Check the straight legs of MISSION (.plan or .waypoints) against SCENARIO.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -44,3 +45,15 @@ def progress_bar(label: str, total: int, quiet: bool) -> Iterator[Callable[[int,
             shown[0] = done
 
         yield update
+
+
+class FiniteRange(click.FloatRange):
+    """``click.FloatRange`` that also refuses NaN (which passes every comparison) and
+    infinity: an option such as ``--timeout nan`` is a usage error, not a silent no-op."""
+
+    def convert(self, value: Any, param: click.Parameter | None,
+                ctx: click.Context | None) -> float:
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from ..errors import InputError
+from ..fileio import check_writable
 from ..link.signing import read_signing_key
 from ..link.upload import download_mission
 from ..link.url import parse_url
@@ -18,7 +19,7 @@ from .upload import link_options
 
 @click.command("download")
 @link_options
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
               help="Mission file to write: .plan (with fence and rally) or .waypoints.")
 @report_errors
 def download_command(connect, baud, via, timeout, signing_key, autopilot, quiet, output):
@@ -37,6 +38,7 @@ def download_command(connect, baud, via, timeout, signing_key, autopilot, quiet,
             f"{output}: unknown output format {output.suffix or '(none)'!r}"
             f" (use {', '.join(READABLE_SUFFIXES)})"
         )
+    check_writable(output)  # before a transfer that may take minutes
     url = parse_url(connect, baud)
     key = read_signing_key(signing_key) if signing_key is not None else None
     mission = download_mission(url, via=via, timeout=timeout, signing_key=key,

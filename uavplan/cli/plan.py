@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -10,49 +9,70 @@ import click
 from click.core import ParameterSource
 
 from ..errors import InputError, NoFeasiblePathError
-from ..fileio import write_atomic
+from ..fileio import check_writable, write_atomic
+from ..jsonfields import json_text
 from ..link.url import parse_url
 from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
 from ..plot import pyplot, save_plan_figure
-from ..scenario import ALGORITHMS, load_scenario
-from .common import progress_bar, report_errors
+from ..scenario import (
+    ALGORITHMS,
+    MAX_LENGTH,
+    MAX_SEED,
+    PLANNER_LIMITS,
+    PLANNER_MINIMA,
+    load_scenario,
+)
+from .common import FiniteRange, progress_bar, report_errors
 from .upload import upload_and_report
 
 OUTPUT_SUFFIXES = (".json", *WRITABLE_SUFFIXES)
-_POSITIVE = click.FloatRange(min=0.0, min_open=True)
+MAX_SPEED = 100.0  # m/s, --speed (360 km/h)
+MAX_ACCEPTANCE_RADIUS = 1000.0  # m
+MAX_MISSION_ITEMS = 65534  # MISSION_COUNT is uint16, and ArduPilot adds home at seq 0
+
+
+def _positive(high: float) -> FiniteRange:
+    return FiniteRange(min=0.0, max=high, min_open=True)
+
+
+def _setting(name: str) -> click.IntRange:
+    return click.IntRange(PLANNER_MINIMA[name], PLANNER_LIMITS[name])
 _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items", "firmware")
 
 
 @click.command("plan")
-@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scenario", type=click.Path(path_type=Path))
 @click.option("-a", "--algorithm", type=click.Choice(ALGORITHMS), help="PSO variant [npso].")
-@click.option("--particles", type=click.IntRange(min=1), help="Swarm size [scenario or 100].")
-@click.option("--iterations", type=click.IntRange(min=1), help="Iterations [scenario or 100].")
-@click.option("--seed", type=int, help="Random seed; the same seed gives the same path [1].")
-@click.option("--handles", type=click.IntRange(min=1), help="Handle points K [3].")
-@click.option("--samples", type=click.IntRange(min=8), help="Path samples M in the swarm [auto].")
+@click.option("--particles", type=_setting("particles"), help="Swarm size [scenario or 100].")
+@click.option("--iterations", type=_setting("iterations"), help="Iterations [scenario or 100].")
+@click.option("--seed", type=click.IntRange(0, MAX_SEED),
+              help="Random seed; the same seed gives the same path [1].")
+@click.option("--handles", type=_setting("handles"), help="Handle points K [3].")
+@click.option("--samples", type=_setting("samples"), help="Path samples M in the swarm [auto].")
 @click.option(
-    "-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
+    "-o", "--output", type=click.Path(path_type=Path),
     help="Write the result; the format follows the extension: .json (path),"
     " .plan (QGroundControl), .waypoints (Mission Planner), .geojson (map).",
 )
 @click.option("--end", type=click.Choice(END_ACTIONS), default="land", show_default=True,
               help="Mission end action after the goal.")
-@click.option("--speed", type=_POSITIVE, help="Ground speed m/s set after takeoff [vehicle's].")
-@click.option("--acceptance-radius", type=_POSITIVE, default=1.0, show_default=True,
-              help="Waypoint acceptance radius, m.")
-@click.option("--tolerance", type=_POSITIVE, default=1.0, show_default=True,
+@click.option("--speed", type=_positive(MAX_SPEED),
+              help="Ground speed m/s set after takeoff [vehicle's].")
+@click.option("--acceptance-radius", type=_positive(MAX_ACCEPTANCE_RADIUS), default=1.0,
+              show_default=True, help="Waypoint acceptance radius, m.")
+@click.option("--tolerance", type=_positive(MAX_LENGTH), default=1.0, show_default=True,
               help="Largest distance, m, of a straight leg from the smoothed path.")
-@click.option("--max-items", type=click.IntRange(min=2), default=700, show_default=True,
+@click.option("--max-items", type=click.IntRange(2, MAX_MISSION_ITEMS), default=700,
+              show_default=True,
               help="Most mission items to write (16 KB ArduPilot boards hold ~724).")
 @click.option("--geofence", is_flag=True,
               help="Add NFZs no leg flies over or under as exclusion circles (.plan only).")
 @click.option("--firmware", type=click.Choice(FIRMWARES), default="ardupilot",
               show_default=True, help="Autopilot the mission is for.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path),
-              help="Also draw the plan (top view, altitude profile) to a PNG.")
+@click.option("--plot", type=click.Path(path_type=Path),
+              help="Also draw the plan (top view, altitude profile) to a .png file.")
 @click.option("--upload", "upload_url", metavar="URL",
               help="Then upload the mission to a vehicle and verify it (see uavplan upload).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
@@ -90,9 +110,15 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         _refuse_mission_options(click.get_current_context())
     if geofence and suffix != ".plan":
         raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
-    if plot is not None:
-        pyplot()  # fail on a missing extra before spending time planning
+    if plot is not None and plot.suffix.lower() != ".png":
+        raise InputError(f"{plot}: --plot writes PNG: name the file .png")
     loaded = load_scenario(scenario)
+    # fail on an unwritable output or a missing extra before spending time planning
+    for target in (output, plot):
+        if target is not None:
+            check_writable(target)
+    if plot is not None:
+        pyplot()
     # The planner (scipy.interpolate, ~0.4 s) is imported here, not at start-up, and
     # before plan() starts its clock: the reported time is planning only.
     from ..planner import plan
@@ -112,16 +138,18 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             f" {result.scenario.clearance:g} m required; try more --particles/--iterations"
             " or another --seed"
         )
-    if plot is not None:
-        save_plan_figure(result, plot)
-    if suffix == ".json":
-        write_atomic(output, json.dumps(result.to_dict(), indent=1) + "\n")
-        if not quiet:
-            click.echo(f"wrote {output}", err=True)
-    elif output is not None:
+    exported = None
+    if suffix not in (None, ".json"):  # check every flown leg before anything is written
         settings = ExportSettings(end=end, speed=speed, acceptance_radius=acceptance_radius,
                                   tolerance=tolerance, max_items=max_items, firmware=firmware)
         exported = export_mission(result.path, result.scenario, settings, geofence)
+    if plot is not None:
+        save_plan_figure(result, plot)
+    if suffix == ".json":
+        write_atomic(output, json_text(result.to_dict(), indent=1))
+        if not quiet:
+            click.echo(f"wrote {output}", err=True)
+    elif exported is not None:
         write_mission(output, exported.mission, result.scenario)
         if not quiet:
             for line in exported.warnings():

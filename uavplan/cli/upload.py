@@ -8,13 +8,15 @@ import click
 
 from ..link.signing import read_signing_key
 from ..link.upload import DEFAULT_ATTEMPTS, DEFAULT_TIMEOUT, VIAS, upload_mission
-from ..link.url import LinkUrl, parse_url
+from ..link.url import MAX_BAUD, LinkUrl, parse_url
 from ..link.wire import AUTOPILOTS
 from ..mission.formats import read_mission
 from ..mission.model import Mission
-from .common import progress_bar, report_errors
+from .common import FiniteRange, progress_bar, report_errors
 
-_SECONDS = click.FloatRange(min=0.0, min_open=True)
+MAX_TIMEOUT = 86_400.0  # s: --timeout bounds the whole command; a day is plenty
+MAX_ATTEMPTS = 100
+_SECONDS = FiniteRange(min=0.0, max=MAX_TIMEOUT, min_open=True)
 
 
 def link_options(command):
@@ -23,13 +25,13 @@ def link_options(command):
         click.option("--connect", "connect", required=True, metavar="URL",
                      help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or a serial"
                      " device such as /dev/ttyUSB0."),
-        click.option("--baud", type=click.IntRange(min=1), default=57600, show_default=True,
+        click.option("--baud", type=click.IntRange(1, MAX_BAUD), default=57600, show_default=True,
                      help="Serial baud rate."),
         click.option("--via", type=click.Choice(VIAS), default="pymavlink", show_default=True,
                      help="uavplan's own mission-protocol client, or MAVSDK's MissionRaw."),
         click.option("--timeout", type=_SECONDS, default=DEFAULT_TIMEOUT, show_default=True,
                      help="Give up after this many seconds in all (exit 6)."),
-        click.option("--signing-key", type=click.Path(dir_okay=False, path_type=Path),
+        click.option("--signing-key", type=click.Path(path_type=Path),
                      help="MAVLink 2 signing key file: 32 raw bytes or 64 hex digits."),
         click.option("--autopilot", type=click.Choice(AUTOPILOTS),
                      help="Override the autopilot the vehicle's HEARTBEAT names."),
@@ -43,7 +45,7 @@ def link_options(command):
 @click.argument("mission_file", metavar="MISSION", type=click.Path(path_type=Path))
 @link_options
 @click.option("--no-fence", is_flag=True, help="Do not upload the file's geofence.")
-@click.option("--attempts", type=click.IntRange(min=1), default=DEFAULT_ATTEMPTS,
+@click.option("--attempts", type=click.IntRange(1, MAX_ATTEMPTS), default=DEFAULT_ATTEMPTS,
               show_default=True, help="Tries per list when a transfer times out.")
 @click.option("--item-copies", type=click.IntRange(1, 3), default=1, show_default=True,
               help="Send each requested item this often (2 helps on very lossy radios).")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ...fileio import write_atomic
+from ...fileio import read_input, write_atomic
 from ...scenario import Scenario
 from ..model import Mission
 from . import geojson, qgc_plan, wpl
@@ -51,11 +51,7 @@ def read_mission(path: str | Path) -> Mission:
     reader = _READERS.get(path.suffix.lower())
     if reader is None:
         raise MissionFileError(f"{path}: {_unknown(path.suffix, READABLE_SUFFIXES)}")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        reason = getattr(err, "strerror", None) or str(err)
-        raise MissionFileError(f"{path}: cannot read mission: {reason}") from None
+    text = read_input(path, "mission", MissionFileError)
     if not text.strip():
         raise MissionFileError(f"{path}: file is empty")
     return reader(text, str(path))

@@ -59,7 +59,8 @@ def dumps(mission: Mission, scenario: Scenario) -> str:
             center_m_above_origin=float(center[2]),
             top_m_above_origin=float(center[2] + radius),
         ))
-    return json.dumps({"type": "FeatureCollection", "features": features}, indent=1) + "\n"
+    return json.dumps({"type": "FeatureCollection", "features": features}, indent=1,
+                      allow_nan=False) + "\n"
 
 
 def _position(lat: float, lon: float) -> list[float]:
