@@ -89,12 +89,12 @@ def test_bad_option_values_are_refused_by_the_option_parser(write_scene, tmp_pat
     assert result.exit_code == 2 and not (tmp_path / "m.plan").exists()
 
 
-def test_unsafe_mission_exits_4_and_leaves_an_existing_file_alone(write_scene, tmp_path):
+def test_unflyable_mission_exits_2_and_leaves_an_existing_file_alone(write_scene, tmp_path):
+    # the climb is judged before planning (a path cannot fix it), so this is bad input
     out = tmp_path / "m.plan"
     out.write_text("old contents\n")
     result = _run("plan", write_scene(UNDER_START), "-q", "-o", out)
-    _one_line_error(result, 4, "leg home -> seq 0 (climb)")
-    assert "nfz[0]" in result.stderr
+    _one_line_error(result, 2, "nfz[0] blocks the climb from the ground to the start")
     assert out.read_text() == "old contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.plan", "scene.json"]
 

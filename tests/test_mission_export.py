@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from conftest import scene
 from independent import enu, point_segment_distance
 from pymavlink import mavwp
@@ -15,7 +17,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from scenes import random_scene
 
 from uavplan import parse_scenario, plan
+from uavplan.cli import main
 from uavplan.errors import InputError, UnsafeMissionError
+from uavplan.flyable import BlockedColumnError
 from uavplan.geodesy import local2geodetic
 from uavplan.mission.build import ExportSettings, build_mission
 from uavplan.mission.export import export_mission
@@ -266,10 +270,66 @@ def test_return_to_launch_is_reported_as_not_checked_with_the_zones_under_its_li
 
 def test_a_climb_through_a_zone_under_the_start_is_refused():
     s = parse_scenario(scene(start=[10, 10, 30], nfz=[{"center": [10, 10, 12], "radius": 5}]))
-    result = plan(s)
+    with pytest.raises(BlockedColumnError, match=r"nfz\[0\] blocks the climb from the ground to"
+                                                 r" the start at \(10\.0, 10\.0\)") as caught:
+        plan(s)
+    assert caught.value.exit_code == 2
+    # planned anyway, the exporter's own flown-leg check still refuses the mission
+    result = plan(s, climb=False)
     assert result.feasible
     with pytest.raises(UnsafeMissionError, match=r"leg home -> seq 0 \(climb\).*nfz\[0\]"):
         export_mission(result.path, s, ExportSettings())
+
+
+def _must_not_run(*args, **kwargs):
+    raise AssertionError("the swarm ran for a scenario whose mission cannot be flown")
+
+
+@pytest.mark.parametrize(("start", "goal", "zone", "blocked"), [
+    ([10, 10, 30], [95, 90, 20], {"center": [10, 10, 12], "radius": 5},
+     "the climb from the ground to the start"),
+    ([5, 5, 10], [90, 90, 30], {"center": [90, 90, 12], "radius": 5},
+     "the landing descent at the goal"),
+    # 1.01 m from the descent, clearance 1 m: inside the 2 cm the exporter keeps for rounding
+    ([5, 5, 10], [90, 90, 30], {"center": [96.01, 90, 12], "radius": 5},
+     "the landing descent at the goal"),
+])
+def test_zones_on_the_climb_or_descent_are_refused_before_planning(start, goal, zone, blocked,
+                                                                   monkeypatch, write_scene,
+                                                                   tmp_path):
+    monkeypatch.chdir(tmp_path)
+    data = scene(start=start, goal=goal, nfz=[zone])
+    s = parse_scenario(data)
+    monkeypatch.setattr("uavplan.planner.optimise", _must_not_run)
+    with pytest.raises(BlockedColumnError, match=re.escape(f"nfz[0] blocks {blocked}")) as caught:
+        plan(s)
+    assert caught.value.exit_code == 2
+    run = CliRunner().invoke(main, ["plan", str(write_scene(data)), "-q", "-o", "m.plan"])
+    assert run.exit_code == 2 and f"nfz[0] blocks {blocked}" in run.stderr
+    assert not Path("m.plan").exists()
+
+
+def test_a_zone_over_the_goal_is_no_obstacle_without_a_landing():
+    s = parse_scenario(scene(start=[5, 5, 10], goal=[90, 90, 30],
+                             nfz=[{"center": [90, 90, 12], "radius": 5}]))
+    result = plan(s, landing=False)
+    assert result.feasible
+    export_mission(result.path, s, ExportSettings(end="loiter"))
+    with pytest.raises(UnsafeMissionError, match=r"\(approach\) -> seq \d+: clearance"):
+        export_mission(result.path, s, ExportSettings(end="land"))
+
+
+def test_a_zone_above_the_start_does_not_block():
+    s = parse_scenario(scene(start=[10, 10, 10], nfz=[{"center": [10, 10, 30], "radius": 5}]))
+    assert plan(s).feasible
+
+
+def test_a_zone_just_clear_of_the_climb_is_accepted():
+    # 1.03 m from the column with clearance 1: clear by more than 1 m + 2 cm
+    s = parse_scenario(scene(start=[10, 10, 30], nfz=[{"center": [16.03, 10, 12], "radius": 5}]))
+    result = plan(s)
+    assert result.feasible
+    export_mission(result.path, s, ExportSettings())
 
 
 def test_geofence_leaves_out_zones_the_route_flies_over(irchel):

@@ -38,6 +38,7 @@ PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
 _GRID_ADVANTAGE = 64  # bin zones only if a cell lists at most 1/64 of them on average
 _GRID_MAX_CELLS = 256  # cells along the longer side at most
+_PAIR_CHUNK = 1 << 20  # segment-zone pairs per block of the exact distances
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,12 +114,16 @@ class SwarmCost:
     def _reaching(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment, zone) pairs whose midpoint is within R_i + half-length, by one product."""
         half = half + _PRUNE_SLACK
+        mid = mid - self._reference[:, None]  # the product's rounding scales with |m|^2, |c|^2
         # [-2c, |c|^2 - R^2, 1, -2R] . [m, 1, |m|^2 - h^2, h] = |m - c|^2 - (R + h)^2
         rows = np.empty((6, mid.shape[1]))
         rows[:3] = mid
         rows[3] = 1.0
         rows[4] = np.einsum("kn,kn->n", mid, mid) - half * half
         rows[5] = half
+        # Rounding of the six-term product is far below this bound: keep every pair it may hide.
+        mid_size = float(np.nanmax(rows[4] + 2 * half * half, initial=0.0))
+        rows[4] -= 64 * np.finfo(float).eps * (mid_size + self._zone_size + float(half.max()) ** 2)
         zone, segment = np.divmod(np.flatnonzero(self._zone_rows @ rows < 0.0), mid.shape[1])
         return segment, zone
 
@@ -128,11 +133,23 @@ class SwarmCost:
         return np.ascontiguousarray(self.centers.T)
 
     @cached_property
+    def _reference(self) -> np.ndarray:
+        """(3,) centre of the bounds: the pruning product works relative to it."""
+        return 0.5 * (np.asarray(self.bounds_min, float) + np.asarray(self.bounds_max, float))
+
+    @cached_property
+    def _zone_size(self) -> float:
+        """Largest |c|^2 + R^2 (m^2) of the zones relative to :attr:`_reference`."""
+        centers = self.centers - self._reference
+        return float(np.max(np.einsum("ij,ij->i", centers, centers) + self.radii**2, initial=0.0))
+
+    @cached_property
     def _zone_rows(self) -> np.ndarray:
         """(n, 6) zone factors of the pruning product in :meth:`_reaching`."""
+        centers = self.centers - self._reference
         rows = np.empty((len(self.radii), 6))
-        rows[:, :3] = -2.0 * self.centers
-        rows[:, 3] = np.einsum("ij,ij->i", self.centers, self.centers) - self.radii**2
+        rows[:, :3] = -2.0 * centers
+        rows[:, 3] = np.einsum("ij,ij->i", centers, centers) - self.radii**2
         rows[:, 4] = 1.0
         rows[:, 5] = -2.0 * self.radii
         return rows
@@ -227,24 +244,43 @@ def path_lengths(paths: np.ndarray) -> np.ndarray:
     return np.sqrt((np.diff(paths, axis=1) ** 2).sum(axis=2)).sum(axis=1)
 
 
-def squared_distances(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
-    """Squared distances (N, n), m^2, between points (N, 3) and centres (n, 3)."""
-    d2 = (
-        (points**2).sum(axis=1)[:, None]
-        - 2.0 * points @ centers.T
-        + (centers**2).sum(axis=1)[None, :]
-    )
-    return np.maximum(d2, 0.0, out=d2)
-
-
 def segment_squared_distances(a: np.ndarray, b: np.ndarray, centers: np.ndarray) -> np.ndarray:
-    """Squared distances (N, n), m^2, from centres (n, 3) to segments a->b (N, 3 each)."""
+    """Squared distances (N, n), m^2, from centres (n, 3) to segments a->b (N, 3 each).
+
+    Numerically robust at any offset from the origin: the nearest point's offset
+    ``(c - a) - t (b - a)`` is formed per axis before squaring, so the error is a
+    few ulps of the distance and the segment length (1e-11 m at 100 km), not of
+    the coordinates squared. Only the parameter ``t`` (clamped to [0, 1]) comes
+    from a matrix product; an error in ``t`` moves the nearest point along the
+    segment, where the distance is stationary.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    centers = np.asarray(centers, dtype=float)
+    n_seg, n_zone = len(a), len(centers)
+    out = np.empty((n_seg, n_zone))
+    if n_seg == 0 or n_zone == 0:
+        return out
     d = b - a
-    dd = np.maximum((d**2).sum(axis=1), 1e-300)[:, None]
-    ca_d = centers @ d.T - (a * d).sum(axis=1)  # (n, N): (c - a) . d
-    t = np.clip(ca_d.T / dd, 0.0, 1.0)  # (N, n)
-    d2 = squared_distances(a, centers) - 2.0 * t * ca_d.T + t * t * dd
-    return np.maximum(d2, 0.0, out=d2)
+    dd = np.einsum("ij,ij->i", d, d)
+    inverse = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0.0)  # a point: t = 0
+    rows = max(1, _PAIR_CHUNK // n_zone)
+    for first in range(0, n_seg, rows):
+        part = slice(first, first + rows)
+        t = centers @ d[part].T  # (n, k): c . d
+        t = t.T - np.einsum("ij,ij->i", a[part], d[part])[:, None]  # (k, n): (c - a) . d
+        t *= inverse[part, None]
+        np.clip(t, 0.0, 1.0, out=t)
+        total = out[part]
+        for axis in range(3):
+            offset = centers[None, :, axis] - a[part, axis, None]
+            offset -= t * d[part, axis, None]
+            offset *= offset
+            if axis == 0:
+                total[...] = offset
+            else:
+                total += offset
+    return out
 
 
 def surface_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:

@@ -17,16 +17,25 @@ from typing import Any
 
 import numpy as np
 
-from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths, surface_clearance
+from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths
+from .flyable import check_columns, polyline_clearance, required_clearance
 from .pso import VARIANTS, Progress, optimise
 from .scenario import Scenario
-from .spline import SMOOTHING, interpolation_basis, smooth_path
+from .spline import (
+    SMOOTHING,
+    arc_length_samples,
+    densify,
+    interpolating_curve,
+    interpolation_basis,
+    smoothed_curve,
+)
 
 DEFAULT_HANDLES = 3  # evidence: scripts/choose_handles_samples.py, README
-OUTPUT_SPACING = 0.5  # m between output samples (at most MAX_OUTPUT_SAMPLES)
+OUTPUT_SPACING = 0.5  # m between output samples, along the path (at most MAX_OUTPUT_SAMPLES)
 MAX_OUTPUT_SAMPLES = 5000
 PLANNING_MARGIN = 0.1  # m added to every zone in the swarm's cost: slack for straight legs
-_TOL = 1e-6  # m, numerical slack when judging feasibility
+CURVES = ("smoothed", "interpolating", "polyline")  # final-path candidates, in order of choice
+_BOUNDS_SLACK = 1e-6  # m, as the exporter's reduction (mission/reduce.py) judges the bounds
 
 
 @dataclass
@@ -44,13 +53,14 @@ class PlanResult:
     handles: np.ndarray = field(repr=False)  # (K, 3)
     cost: float  # best swarm cost F (eq. 3) on the M hot-loop samples
     length: float  # length of ``path``
-    min_clearance: float  # smallest distance of ``path`` to an NFZ surface
-    feasible: bool  # clears every NFZ by the scenario's clearance, inside the bounds
+    min_clearance: float  # smallest distance of the polyline ``path`` to an NFZ surface
+    feasible: bool  # polyline clears every NFZ by clearance + rounding margin, inside bounds
     smoothing: float  # splprep s used for ``path`` (0.2, or 0 when smoothing cost clearance)
     best_cost_history: np.ndarray = field(repr=False)
     diversity_history: np.ndarray = field(repr=False)
     neighbourhood_history: np.ndarray = field(repr=False)
     wall_time: float = 0.0  # s
+    curve: str = "smoothed"  # which of CURVES ``path`` follows
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary with the path, handles and per-iteration histories."""
@@ -70,6 +80,7 @@ class PlanResult:
             "clearance_required": self.scenario.clearance,
             "feasible": self.feasible,
             "smoothing": self.smoothing,
+            "curve": self.curve,
             "wall_time": self.wall_time,
             "points": np.round(self.path, 4).tolist(),
             "handles": np.round(self.handles, 4).tolist(),
@@ -130,7 +141,7 @@ def build_problem(scenario: Scenario, handles: int, samples: int) -> PathProblem
     centers, radii = _relevant_zones(scenario)
     cost = SwarmCost(
         centers=centers,
-        radii=radii + PLANNING_MARGIN,
+        radii=radii,
         bounds_min=scenario.bounds_min,
         bounds_max=scenario.bounds_max,
         scale=PENALTY_WEIGHT * max(straight, 1.0) / samples,
@@ -164,10 +175,16 @@ def plan(
     handles: int | None = None,
     samples: int | None = None,
     progress: Progress | None = None,
+    climb: bool = True,
+    landing: bool = True,
 ) -> PlanResult:
     """Plan a path; arguments left ``None`` come from the scenario's planner settings.
 
-    The same scenario, settings and seed give the same result.
+    The same scenario, settings and seed give the same result. Before planning,
+    the vertical climb to the start (``climb``, flown by every mission) and the
+    landing descent at the goal (``landing``, flown by ``--end land``) must clear
+    every zone: otherwise :class:`~uavplan.flyable.BlockedColumnError` (exit 2).
+    ``feasible`` means the mission exported from ``path`` passes its flown-leg check.
     """
     scenario = scenario.with_planner(
         algorithm=algorithm,
@@ -180,6 +197,7 @@ def plan(
     settings = scenario.planner
     k = settings.handles or DEFAULT_HANDLES
     m = settings.samples or default_samples(scenario)
+    check_columns(scenario, climb=climb, landing=landing)
     began = time.perf_counter()
     problem = build_problem(scenario, k, m)
     swarm = optimise(
@@ -194,9 +212,9 @@ def plan(
     )
     best = swarm.best_position[None, :]
     nodes = problem.nodes(best)[0]
-    rough_length = float(path_lengths(problem.paths(best))[0])
-    n_out = int(np.clip(math.ceil(rough_length / OUTPUT_SPACING) + 1, m, MAX_OUTPUT_SAMPLES))
-    path, smoothing, clearance, feasible = _final_path(scenario, nodes, problem.free_axes, n_out)
+    path, curve, clearance, feasible = _final_path(
+        scenario, nodes, problem.free_axes, problem.paths(best)[0]
+    )
     return PlanResult(
         scenario=scenario,
         algorithm=settings.algorithm,
@@ -211,43 +229,71 @@ def plan(
         length=float(path_lengths(path[None])[0]),
         min_clearance=clearance,
         feasible=feasible,
-        smoothing=smoothing,
+        smoothing=SMOOTHING if curve == "smoothed" else 0.0,
         best_cost_history=swarm.best_cost_history,
         diversity_history=swarm.diversity_history,
         neighbourhood_history=swarm.neighbourhood_history,
         wall_time=time.perf_counter() - began,
+        curve=curve,
     )
 
 
 def _final_path(
-    scenario: Scenario, nodes: np.ndarray, free_axes: np.ndarray, n_samples: int
-) -> tuple[np.ndarray, float, float, bool]:
-    """Dense path, the smoothing used, its clearance (m) and whether it is feasible.
+    scenario: Scenario, nodes: np.ndarray, free_axes: np.ndarray, polyline: np.ndarray
+) -> tuple[np.ndarray, str, float, bool]:
+    """Dense path, which of :data:`CURVES` it follows, its clearance (m), whether feasible.
 
-    The paper's ``splprep(s=0.2)`` smoothing, unless it costs feasibility; then the
-    exact interpolating spline the swarm optimised (s = 0). When neither is
-    feasible, the smoothed one is returned for the report.
+    Feasibility is decided once, on what the mission will fly: the polyline through
+    the returned samples, with exact segment distances, must clear every zone by
+    the clearance plus the exporter's rounding margin
+    (:func:`~uavplan.flyable.required_clearance`) and stay inside the bounds; then
+    the exporter's reduction and flown-leg check pass too. Candidates, first
+    feasible wins: the paper's ``splprep(s=0.2)`` smoothing; the exact interpolating
+    spline the swarm optimised (s = 0); the swarm's own M-sample polyline, which the
+    cost judged clear by the 0.1 m planning margin, so a zero-penalty swarm result is
+    always feasible. Spline samples are spaced evenly along the path, every
+    :data:`OUTPUT_SPACING` m (at most :data:`MAX_OUTPUT_SAMPLES`). When none is
+    feasible, the smoothed path is returned for the report.
     """
-    tried = []
-    for smoothing in (SMOOTHING, 0.0):
-        path = np.repeat(nodes[:1], n_samples, axis=0)
-        path[:, free_axes] = smooth_path(nodes[:, free_axes], n_samples, smoothing)
-        clearance = surface_clearance(path, scenario.nfz_centers, scenario.nfz_radii)
-        if clearance >= scenario.clearance - _TOL and _inside(scenario, path):
-            return path, smoothing, clearance, True
-        tried.append((path, smoothing, clearance, False))
-    return tried[0]
+    length = float(path_lengths(polyline[None])[0])
+    n_out = int(np.clip(math.ceil(length / OUTPUT_SPACING) + 1, len(polyline),
+                        MAX_OUTPUT_SAMPLES))
+    spacing = max(OUTPUT_SPACING, length / max(MAX_OUTPUT_SAMPLES - len(polyline), 1))
+
+    def along(curve) -> np.ndarray:
+        path = np.repeat(nodes[:1], n_out, axis=0)
+        path[:, free_axes] = arc_length_samples(curve, n_out)
+        path[0], path[-1] = nodes[0], nodes[-1]
+        return path
+
+    makers = {
+        "smoothed": lambda: along(smoothed_curve(nodes[:, free_axes], SMOOTHING)),
+        "interpolating": lambda: along(interpolating_curve(nodes[:, free_axes])),
+        "polyline": lambda: densify(polyline, spacing),
+    }
+    need = required_clearance(scenario)
+    first = None
+    for curve in CURVES:
+        path = makers[curve]()
+        clearance = polyline_clearance(path, scenario.nfz_centers, scenario.nfz_radii, near=need)
+        feasible = clearance >= need and _inside(scenario, path)
+        if feasible:
+            return path, curve, clearance, True
+        first = first or (path, curve, clearance, False)
+    return first
 
 
 def _inside(scenario: Scenario, path: np.ndarray) -> bool:
-    return bool(
-        np.all(path >= scenario.bounds_min - _TOL) and np.all(path <= scenario.bounds_max + _TOL)
-    )
+    """All samples in the bounds, judged as the exporter's reduction judges them."""
+    low = np.all(path >= scenario.bounds_min - _BOUNDS_SLACK)
+    return bool(low and np.all(path <= scenario.bounds_max + _BOUNDS_SLACK))
 
 
 def _relevant_zones(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Zones (centres, radii + clearance) that reach into the bounds box (or the plane)."""
-    radii = scenario.nfz_radii + scenario.clearance
+    """Zones (centres, inflated radii R = radius + clearance + planning margin) that reach
+    into the bounds box (or the plane): the cost's own inflation, so no zone it would
+    penalise is dropped."""
+    radii = scenario.nfz_radii + scenario.clearance + PLANNING_MARGIN
     nearest = np.clip(scenario.nfz_centers, scenario.bounds_min, scenario.bounds_max)
     reach = np.linalg.norm(scenario.nfz_centers - nearest, axis=1) < radii
     return scenario.nfz_centers[reach], radii[reach]

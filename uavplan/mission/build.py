@@ -2,9 +2,11 @@
 
 Conventions:
 
-* **Home** is the start's ground point: local ``(start.x, start.y, 0)``, i.e. on
-  the scenario's z = 0 plane, whose height is ``origin.alt`` (m AMSL). Its
-  geodetic position comes from pymap3d; ``Home.alt`` is that point's altitude.
+* **Home** is the start's ground point: where the geodetic vertical through the
+  start meets the scenario's z = 0 plane (:func:`uavplan.flyable.home_point`; within
+  a millimetre of local ``(start.x, start.y, 0)`` near the origin). Its geodetic
+  position comes from pymap3d; ``Home.alt`` is that point's altitude. The takeoff
+  item, at the start's latitude and longitude, then sits exactly above home.
 * **Altitudes** are ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``: metres above home, so
   an item's ``z`` is its geodetic altitude minus ``Home.alt`` (= local z up to the
   tangent plane's rise, mm over a few hundred metres). The vehicle measures
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..flyable import ROUNDING_MARGIN, home_point
 from ..geodesy import local2geodetic
 from ..scenario import Scenario
 from .item import (
@@ -44,7 +47,7 @@ from .reduce import reduce_path
 
 END_ACTIONS = ("rtl", "land", "loiter", "none")
 FIRMWARES = ("ardupilot", "px4")
-QUANTISATION_MARGIN = 0.02  # m: 1e-7 degree is <= 1.1 cm; rounding moves a point <= 0.8 cm
+QUANTISATION_MARGIN = ROUNDING_MARGIN  # m, 0.02: the planner's feasibility uses the same
 _SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1
 _THROTTLE_UNCHANGED = -1.0  # DO_CHANGE_SPEED param3
 
@@ -59,11 +62,6 @@ class ExportSettings:
     tolerance: float = 1.0  # largest distance of a leg from the smoothed path
     max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
     firmware: str = "ardupilot"  # one of FIRMWARES
-
-
-def home_point(scenario: Scenario) -> np.ndarray:
-    """Home in local ENU metres: the start's ground point (z = 0)."""
-    return np.array([scenario.start[0], scenario.start[1], 0.0])
 
 
 def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings) -> Mission:
