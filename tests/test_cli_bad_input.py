@@ -163,3 +163,37 @@ def test_hostile_connection_urls_are_one_short_line(url, tmp_path):
     line = _one_error_line(result, 2, "malformed connection URL")
     assert len(line) < 400
     assert list(tmp_path.iterdir()) == []
+
+
+def _plan_text(home, lat=47.3977, alt=10):
+    item = {"type": "SimpleItem", "autoContinue": True, "command": 22, "doJumpId": 1,
+            "frame": 3, "params": [0, 0, 0, None, lat, 8.5456, alt]}
+    return json.dumps({"fileType": "Plan", "version": 1, "mission": {
+        "version": 2, "plannedHomePosition": home, "items": [item]}})
+
+
+BAD_MISSIONS = {
+    "NaN home latitude": _plan_text([0, 8.54, 488]).replace("[0, 8.54", "[NaN, 8.54"),
+    "NaN home altitude": _plan_text([47.39, 8.54, 0]).replace("8.54, 0]", "8.54, NaN]"),
+    "home latitude 95": _plan_text([95, 8.54, 488]),
+    "home longitude 200": _plan_text([47.39, 200, 488]),
+    "null item latitude": _plan_text([47.39, 8.54, 488], lat=None),
+    "null item altitude": _plan_text([47.39, 8.54, 488], alt=None),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_MISSIONS))
+def test_check_and_upload_refuse_a_malformed_mission_before_judging_or_connecting(
+        case, write_scene, tmp_path, monkeypatch):
+    path = tmp_path / "m.plan"
+    path.write_text(BAD_MISSIONS[case])
+    _one_error_line(_run("check", path, write_scene(scene())), 2, str(path))
+
+    import uavplan.cli.upload as upload_cli
+
+    def no_link(*args, **kwargs):
+        raise AssertionError("upload connected with a malformed file")
+
+    monkeypatch.setattr(upload_cli, "upload_mission", no_link)
+    _one_error_line(_run("upload", path, "--connect", "udpout:127.0.0.1:9", "--timeout", "1"),
+                    2, str(path))

@@ -255,6 +255,72 @@ BAD_FILES = [
     (".kml", "<kml/>", "unknown mission format '.kml'"),
 ]
 
+# issue 9: every field to the wire format's range before anything checks or sends it
+_ROW0 = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\t488\t1\n"
+
+
+def _row(seq=1, current=0, frame=3, command=16, p1="0", lat="47", lon="8", alt="10", auto=1):
+    return f"{seq}\t{current}\t{frame}\t{command}\t{p1}\t0\t0\t0\t{lat}\t{lon}\t{alt}\t{auto}\n"
+
+
+def _raw_plan(old: str, new: str, **mission_changes) -> str:
+    text = _plan_with(**mission_changes)
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+_ITEM = GOOD_PLAN["mission"]["items"][0]
+BAD_FILES += [
+    (".plan", _raw_plan("[47.39, 8.54, 488]", "[NaN, 8.54, 488]"),
+     "mission.plannedHomePosition: latitude and longitude must be numbers"),
+    (".plan", _plan_with(plannedHomePosition=[47.39, 8.54, None]),
+     "mission.plannedHomePosition: altitude nan m AMSL is outside"),
+    (".plan", _plan_with(plannedHomePosition=[95, 8.54, 488]), "latitude 95 is outside"),
+    (".plan", _plan_with(plannedHomePosition=[47, 200, 488]), "longitude 200 is outside"),
+    (".plan", _bad_item(params=[0, 0, 0, 0, None, 8.5, 10]),
+     "mission.items[1].params: latitude and longitude must be numbers"),
+    (".plan", _bad_item(params=[0, 0, 0, 0, 47.1, 8.5, None]),
+     "mission.items[1].params[6]: altitude must be a finite number"),
+    (".plan", _bad_item(params=[0, 0, 0, 0, 47.1, 8.5, 1e7]), "params[6]: altitude 1e+07"),
+    (".plan", _bad_item(command=70000), "mission.items[1].command: 70000 is outside 0..65535"),
+    (".plan", _bad_item(command=-1), "mission.items[1].command: -1 is outside 0..65535"),
+    (".plan", _bad_item(frame=300), "mission.items[1].frame: 300 is outside 0..255"),
+    (".plan", _bad_item(params=[1e39, 0, 0, 0, 47, 8, 10]), "params[0]: 1e+39 does not fit"),
+    (".plan", _raw_plan("[0, 0, 0, null, 47.3977", "[Infinity, 0, 0, null, 47.3977"),
+     "mission.items[0].params[0]: inf does not fit a float32"),
+    (".plan", _raw_plan('"command": 22', '"command": ' + "2" * 400),
+     "mission.items[0].command: a 400-digit integer is far out of range"),
+    (".plan", _raw_plan('"command": 22', '"command": 22, "command": 16'),
+     "command: duplicate key"),
+    (".plan", _plan_with(items=[_ITEM] * 65535),
+     "mission.items: 65535 items, more than the 65534"),
+    (".plan", json.dumps({k: v for k, v in GOOD_PLAN.items() if k != "version"}),
+     "version: missing required key"),
+    (".plan", json.dumps({**GOOD_PLAN, "version": 2}), "version: version 2 is not supported"),
+    (".plan", _plan_with(version=1), "mission.version: version 1 is not supported"),
+    (".plan", json.dumps({**GOOD_PLAN, "geoFence": {"polygon": [], "version": 1}}),
+     "geoFence.version: version 1 is not supported"),
+    (".plan", _plan_with(cruiseSpeed=None), "mission.cruiseSpeed: expected a number, got null"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t95\t8\t488\t1\n",
+     "line 2: home latitude 95 is outside"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t200\t488\t1\n",
+     "line 2: home longitude 200 is outside"),
+    (".waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47\t8\tnan\t1\n",
+     "line 2: altitude 'nan' is not finite"),
+    (".waypoints", _ROW0 + _row(lat="nan"), "line 3: latitude 'nan' is not finite"),
+    (".waypoints", _ROW0 + _row(command=70000), "line 3: command 70000 is outside 0..65535"),
+    (".waypoints", _ROW0 + _row(command=-1), "line 3: command -1 is outside 0..65535"),
+    (".waypoints", _ROW0 + _row(command="7" * 5000), "line 3: command 7777"),
+    (".waypoints", _ROW0 + _row(frame=256), "line 3: frame 256 is outside 0..255"),
+    (".waypoints", _ROW0 + _row(current=2), "line 3: current 2 is outside 0..1"),
+    (".waypoints", _ROW0 + _row(auto=5), "line 3: autocontinue 5 is outside 0..1"),
+    (".waypoints", _ROW0 + _row(p1="inf"), "line 3: param1 inf does not fit a float32"),
+    (".waypoints", _ROW0 + _row(p1="1e39"), "line 3: param1 1e+39 does not fit a float32"),
+    (".waypoints", _ROW0 + _row(alt="1e7"), "line 3: altitude 1e+07 is outside"),
+    (".waypoints", _ROW0 + "".join(_row(seq=k) for k in range(1, 65536)),
+     "line 65537: seq 65535 is outside 0..65534"),
+]
+
 
 @pytest.mark.parametrize(("suffix", "text", "fragment"), BAD_FILES)
 def test_malformed_files_raise_one_line_naming_the_fault(tmp_path, suffix, text, fragment):

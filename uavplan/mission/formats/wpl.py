@@ -18,9 +18,20 @@ from __future__ import annotations
 
 import math
 
+from ...jsonfields import shown
 from ..item import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, MissionItem, deg_to_e7
 from ..model import Home, Mission
-from .common import MissionFileError, file_frame, model_frame
+from .common import (
+    MAX_COMMAND,
+    MAX_FRAME,
+    MAX_ITEMS,
+    MissionFileError,
+    altitude_fault,
+    file_frame,
+    home_fault,
+    model_frame,
+    param_fault,
+)
 
 HEADER = "QGC WPL 110"
 _COLUMNS = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4",
@@ -48,7 +59,11 @@ def dumps(mission: Mission) -> str:
 
 
 def loads(text: str, source: str) -> Mission:
-    """Parse ``.waypoints`` text; faults raise :class:`MissionFileError` naming the line."""
+    """Parse ``.waypoints`` text; faults raise :class:`MissionFileError` naming the line.
+
+    Every row is checked against what ``MISSION_ITEM_INT`` can carry (see
+    :mod:`.common`) before anything uses it.
+    """
     lines = text.splitlines()
     if not lines or lines[0].strip().lstrip("\ufeff") != HEADER:
         first = lines[0].strip()[:40] if lines else ""
@@ -64,16 +79,27 @@ def loads(text: str, source: str) -> Mission:
         if seq != expected:
             raise MissionFileError(f"{source}: line {number}: seq {seq}, expected {expected}")
         if seq == 0:
+            fault = home_fault(values[8], values[9], values[10])
+            if fault:
+                raise MissionFileError(f"{source}: line {number}: home {fault}")
             home = Home(lat=values[8], lon=values[9], alt=values[10])
             continue
+        if len(items) == MAX_ITEMS:
+            raise MissionFileError(f"{source}: line {number}: more than the {MAX_ITEMS} items"
+                                   " a MAVLink mission can hold")
+        _check_item(values, number, source)
         items.append(MissionItem(
             seq=seq - 1, frame=model_frame(int(values[2])), command=int(values[3]),
             current=int(values[1]), autocontinue=int(values[11]),
             param1=values[4], param2=values[5], param3=values[6], param4=values[7],
-            x=_e7(values[8], number, source, 90.0), y=_e7(values[9], number, source, 180.0),
-            z=values[10],
+            x=deg_to_e7(values[8]), y=deg_to_e7(values[9]), z=values[10],
         ))
     return Mission(items=items, home=home)
+
+
+# column -> (low, high) of the integer columns, as MISSION_ITEM_INT holds them
+_INTEGER_RANGES = {0: (0, MAX_ITEMS), 1: (0, 1), 2: (0, MAX_FRAME), 3: (0, MAX_COMMAND),
+                   11: (0, 1)}
 
 
 def _parse_row(line: str, number: int, source: str) -> list[float]:
@@ -87,24 +113,44 @@ def _parse_row(line: str, number: int, source: str) -> list[float]:
     for column, text in enumerate(fields):
         name = _COLUMNS[column]
         try:
-            value = int(text) if column in _INTEGER_COLUMNS else float(text)
+            if column in _INTEGER_COLUMNS:
+                if len(text) > 12:  # far beyond any range below, and int() is quadratic
+                    raise OverflowError
+                value = int(text)
+                low, high = _INTEGER_RANGES[column]
+                if not low <= value <= high:
+                    raise OverflowError
+            else:
+                value = float(text)
         except ValueError:
             kind = "an integer" if column in _INTEGER_COLUMNS else "a number"
             raise MissionFileError(
-                f"{source}: line {number}: {name} {text!r} is not {kind}"
+                f"{source}: line {number}: {name} {shown(text)!r} is not {kind}"
+            ) from None
+        except OverflowError:
+            low, high = _INTEGER_RANGES[column]
+            raise MissionFileError(
+                f"{source}: line {number}: {name} {shown(text)} is outside {low}..{high}"
             ) from None
         if column in (8, 9, 10) and not math.isfinite(value):
-            raise MissionFileError(f"{source}: line {number}: {name} {text!r} is not finite")
+            raise MissionFileError(
+                f"{source}: line {number}: {name} {shown(text)!r} is not finite")
         values.append(value)
     return values
 
 
-def _e7(degrees: float, number: int, source: str, limit: float) -> int:
-    if abs(degrees) > limit:
-        raise MissionFileError(
-            f"{source}: line {number}: {degrees} is outside [-{limit:g}, {limit:g}] degrees"
-        )
-    return deg_to_e7(degrees)
+def _check_item(values: list[float], number: int, source: str) -> None:
+    for column in (4, 5, 6, 7):
+        fault = param_fault(values[column])
+        if fault:
+            raise MissionFileError(f"{source}: line {number}: {_COLUMNS[column]} {fault}")
+    for column, limit in ((8, 90.0), (9, 180.0)):
+        if abs(values[column]) > limit:
+            raise MissionFileError(f"{source}: line {number}: {values[column]} is outside"
+                                   f" [-{limit:g}, {limit:g}] degrees")
+    fault = altitude_fault(values[10], int(values[2]))
+    if fault:
+        raise MissionFileError(f"{source}: line {number}: {fault}")
 
 
 def _e7_text(value: int) -> str:
