@@ -48,6 +48,13 @@ CASES = [
     ("tests/flightlogs/bounds.tlog", [], "check-flight-bounds-tlog.txt", 4),
     ("tests/flightlogs/clean.ulg", ["--mission", "missions/irchel-park.plan", "--altitude",
                                     "relative"], "check-flight-clean-ulg-mission.txt", 0),
+    # real SITL flights of the bundled mission (tests/trim_sitl_logs.py says how): ArduPilot
+    # flies 0.2 m closer to nfz[1] than the mission's legs (2.02 m) and breaks the 2 m
+    ("tests/flightlogs/sitl-ardupilot.tlog", [], "check-flight-sitl-ardupilot-tlog.txt", 4),
+    ("tests/flightlogs/sitl-ardupilot.bin", ["--mission", "missions/irchel-park.waypoints"],
+     "check-flight-sitl-ardupilot-bin-mission.txt", 4),
+    ("tests/flightlogs/sitl-px4.ulg", ["--mission", "missions/irchel-park.plan"],
+     "check-flight-sitl-px4-ulg-mission.txt", 0),
 ]
 
 
@@ -92,6 +99,24 @@ def test_committed_fixtures_are_what_the_writers_write(tmp_path):
         committed = ROOT / "tests" / "flightlogs" / path.name
         assert committed.read_bytes() == path.read_bytes(), path.name
         assert committed.stat().st_size < 300_000
+
+
+def test_a_real_flights_tlog_and_dataflash_log_agree():
+    """ArduPilot's GLOBAL_POSITION_INT (time_boot_ms) and POS (TimeUS): one clock, one track."""
+    scenario = parse_scenario(json.loads((ROOT / IRCHEL).read_text()))
+    tlog, dataflash = (check_track(read_track(ROOT / "tests/flightlogs" / name), scenario)
+                       for name in ("sitl-ardupilot.tlog", "sitl-ardupilot.bin"))
+    assert tlog.track.format == TLOG and dataflash.track.format == DATAFLASH
+    for ours, theirs in zip(tlog.zones, dataflash.zones, strict=True):
+        assert ours.clearance == pytest.approx(theirs.clearance, abs=0.05)
+        assert ours.time == pytest.approx(theirs.time, abs=0.5)
+    assert tlog.times == pytest.approx(dataflash.times, abs=0.2)
+    assert [z.zone for z in tlog.shortfalls] == [z.zone for z in dataflash.shortfalls] == [1]
+
+
+def test_sitl_fixtures_are_small():
+    for path in (ROOT / "tests" / "flightlogs").glob("sitl-*"):
+        assert path.stat().st_size < 300_000, path.name
 
 
 def test_entering_a_zone_exits_4_naming_zone_time_and_clearance(monkeypatch):

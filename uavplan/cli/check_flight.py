@@ -92,7 +92,7 @@ def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
         clearance = ("no NFZ" if nearest is None else
                      f"min clearance {nearest.clearance:.3f} m (nfz[{nearest.zone}] at"
                      f" t={nearest.time:.1f} s), {report.required:g} m required")
-        lines.append(f"airborne t={times[0]:.1f}..{times[1]:.1f} s, {report.length:.2f} m"
+        lines.append(f"judged t={times[0]:.1f}..{times[1]:.1f} s, {report.length:.2f} m"
                      f" flown; {clearance}")
         for zone in report.zones:
             lines.append(f"nfz[{zone.zone}]: min clearance {zone.clearance:.3f} m at"
