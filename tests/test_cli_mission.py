@@ -147,7 +147,7 @@ def test_check_refuses_a_foreign_spline_mission(tmp_path, write_scene):
         "2\t0\t3\t82\t0\t0\t0\t0\t47.3980000\t8.5460000\t10\t1\n"
     )
     result = _run("check", foreign, source)
-    _one_line_error(result, 4, "seq 1: command 82 does not fly a straight leg")
+    _one_line_error(result, 4, "seq 1: NAV_SPLINE_WAYPOINT (82) does not fly a straight leg")
 
 
 @pytest.mark.parametrize(("name", "text", "fragment"), [

@@ -13,6 +13,7 @@ from scenes import random_scene
 
 from uavplan.cli import main
 from uavplan.cost import segment_squared_distances
+from uavplan.planner import DEFAULT_HANDLES
 
 
 def test_plan_writes_local_path_json(write_scene, tmp_path):
@@ -40,12 +41,14 @@ def test_quiet_prints_nothing(write_scene, tmp_path):
 def test_options_override_the_scenario(write_scene, tmp_path):
     out = tmp_path / "path.json"
     args = ["plan", str(write_scene(scene(nfz=[]))), "-a", "cpso", "--particles", "7",
-            "--iterations", "5", "--seed", "4", "--handles", "3", "-q", "-o", str(out)]
+            "--iterations", "5", "--seed", "4", "--handles", "5", "--samples", "33", "-q",
+            "-o", str(out)]
     assert CliRunner().invoke(main, args).exit_code == 0
     doc = json.loads(out.read_text())
     assert (doc["algorithm"], doc["particles"], doc["iterations"], doc["seed"]) == (
         "cpso", 7, 5, 4)
-    assert len(doc["handles"]) == 3
+    assert DEFAULT_HANDLES != 5 and (doc["handle_count"], len(doc["handles"])) == (5, 5)
+    assert doc["sample_count"] == 33 and len(doc["history"]["best_cost"]) == 5
 
 
 def test_no_feasible_path_exits_3_and_writes_nothing(write_scene, tmp_path):

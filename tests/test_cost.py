@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -82,3 +84,41 @@ def test_surface_clearance():
     assert surface_clearance(pts, np.array([[0, 5, 0]], float), np.array([2.0])) == 3.0
     assert surface_clearance(pts, np.array([[0, 1, 0]], float), np.array([2.0])) == -1.0
     assert surface_clearance(pts, np.zeros((0, 3)), np.zeros(0)) == float("inf")
+
+
+def _exact_squared_distance(a, b, c) -> Fraction:
+    """Point-segment squared distance in exact rational arithmetic on the float inputs."""
+    a, b, c = ([Fraction(float(v)) for v in p] for p in (a, b, c))
+    d = [q - p for p, q in zip(a, b, strict=True)]
+    ac = [q - p for p, q in zip(a, c, strict=True)]
+    dd = sum(x * x for x in d)
+    t = min(Fraction(1), max(Fraction(0), sum(x * y for x, y in zip(ac, d, strict=True)) / dd))
+    return sum((x - t * y) ** 2 for x, y in zip(ac, d, strict=True))
+
+
+@pytest.mark.parametrize("offset", [0.0, 4e4, 1e5, 1e6])
+def test_segment_distance_is_exact_far_from_the_origin(offset):
+    """The exact distance loses no more than 1e-9 m at 100 km (the expanded-square form
+    lost 2.3e-5 m there, more than the 1e-6 m slack of the checks that use it)."""
+    rng = np.random.default_rng(11)
+    shift = np.array([offset, -offset, 0.0])
+    a = rng.uniform(0, 400, (40, 3)) + shift
+    b = a + rng.normal(0, 30, (40, 3)) * rng.choice([1e-4, 1, 20], (40, 1))
+    c = rng.uniform(0, 400, (25, 3)) + shift
+    c[:10] = a[:10] + 0.7 * (b[:10] - a[:10]) + rng.normal(0, 0.05, (10, 3))  # near the line
+    got = np.sqrt(segment_squared_distances(a, b, c))
+    want = np.array([[float(_exact_squared_distance(p, q, z)) ** 0.5 for z in c]
+                     for p, q in zip(a, b, strict=True)])
+    assert np.abs(got - want).max() <= 1e-9
+
+
+def test_pruning_is_conservative_far_from_the_origin():
+    # a 2 mm gap to a zone's surface, 100 km out: the pair must not be pruned
+    shift = np.array([1e5, 1e5, 0.0])
+    cost = SwarmCost(centers=np.array([[0.0, 10.0, 0.0]]) + shift, radii=np.array([9.998]),
+                     bounds_min=shift - 500, bounds_max=shift + 500, scale=1.0)
+    path = np.array([[[-200.0, 0.0, 0.0], [0.0, 0.0, 0.0], [200.0, 0.0, 0.0]]]) + shift
+    assert cost(path) == pytest.approx([400.0])
+    cost = SwarmCost(centers=cost.centers, radii=np.array([10.002]), bounds_min=cost.bounds_min,
+                     bounds_max=cost.bounds_max, scale=1.0)
+    assert cost(path) == pytest.approx([400.0 + 2 * 0.002 / 10.002], rel=1e-9)

@@ -25,8 +25,8 @@ from uavplan.mission.build import ExportSettings, build_mission
 from uavplan.mission.export import export_mission
 from uavplan.mission.fence import cylinder_entered
 from uavplan.mission.formats import write_mission
-from uavplan.mission.item import deg_to_e7
-from uavplan.mission.safety import assess, ensure_safe, flown_route
+from uavplan.mission.item import MissionItem, deg_to_e7
+from uavplan.mission.safety import HARMLESS_COMMANDS, assess, ensure_safe, flown_route
 
 ROOT = Path(__file__).resolve().parent.parent
 UNSEEN_SEEDS = range(100, 108)
@@ -128,7 +128,7 @@ def test_items_are_takeoff_speed_waypoints_end(irchel):
     assert (waypoints[-1].x, waypoints[-1].y) == (deg_to_e7(goal[0]), deg_to_e7(goal[1]))
     # relative altitude is the height above home: local z plus the tangent plane's rise
     rise = (s.goal[0] ** 2 + s.goal[1] ** 2 - s.start[0] ** 2 - s.start[1] ** 2) / (2 * 6.371e6)
-    assert rise > 0.02 and abs(waypoints[-1].z - (s.goal[2] + rise)) < 0.002
+    assert rise > 0.02 and abs(waypoints[-1].z - (s.goal[2] + rise)) <= 0.005  # 1 cm steps
 
 
 @pytest.mark.parametrize(("end", "command", "z"), [
@@ -364,3 +364,85 @@ def test_a_takeoff_away_from_the_climb_cannot_be_verified(irchel):
     report = assess(moved, s)
     assert not report.safe
     assert report.problems()[0].startswith("seq 0: takeoff position is 3.0 m from where")
+
+
+def _with_item(mission, at, command, **fields):
+    """``mission`` with one more item before index ``at``, seqs renumbered."""
+    item = MissionItem(seq=0, frame=mavlink.MAV_FRAME_MISSION, command=command, **fields)
+    items = [*mission.items[:at], item, *mission.items[at:]]
+    return replace(mission, items=[replace(i, seq=k) for k, i in enumerate(items)])
+
+
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_check_refuses_a_mission_that_moves_home_under_its_altitudes(tmp_path, suffix,
+                                                                     write_scene):
+    """Climb to 70 m, set home 40 m lower, fly on at 'relative 60 m' across a zone that
+    reaches 28 m: judged from the first home the legs clear it; flown, they cut through."""
+    data = scene(start=[5, 5, 70], goal=[95, 90, 60], bounds={"min": [0, 0, 0],
+                                                              "max": [100, 100, 80]},
+                 nfz=[{"center": [50, 47, 20], "radius": 8}])
+    s = parse_scenario(data)
+    path = np.linspace(s.start, s.goal, 50)
+    mission = build_mission(path, s, ExportSettings(end="none"))
+    lat, lon, _ = local2geodetic(s.start, s.origin)[0]
+    moved = _with_item(mission, 1, mavlink.MAV_CMD_DO_SET_HOME, param1=0.0, x=deg_to_e7(lat),
+                       y=deg_to_e7(lon), z=mission.home.alt - 40.0)
+    moved = replace(moved, items=[replace(i, frame=mavlink.MAV_FRAME_GLOBAL) if
+                                  i.command == mavlink.MAV_CMD_DO_SET_HOME else i
+                                  for i in moved.items])
+    assert ensure_safe(mission, s).safe  # without the DO_SET_HOME: clear by > 30 m
+    out = tmp_path / f"moved{suffix}"
+    write_mission(out, moved, s)
+    result = CliRunner().invoke(main, ["check", str(out), str(write_scene(data))])
+    assert result.exit_code == 4, result.output
+    assert ("UNSAFE seq 1: DO_SET_HOME (179) moves the home that relative altitudes are"
+            " measured from") in result.stdout
+
+
+@pytest.mark.parametrize(("command", "fragment"), [
+    (mavlink.MAV_CMD_DO_JUMP, "DO_JUMP (177) repeats legs"),
+    (mavlink.MAV_CMD_DO_CHANGE_ALTITUDE, "DO_CHANGE_ALTITUDE (186) changes the altitude"),
+    (mavlink.MAV_CMD_CONDITION_CHANGE_ALT, "CONDITION_CHANGE_ALT (113) changes the altitude"),
+    (mavlink.MAV_CMD_DO_REPOSITION, "DO_REPOSITION (192) sends the vehicle"),
+    (mavlink.MAV_CMD_DO_LAND_START, "DO_LAND_START (189)"),
+    (mavlink.MAV_CMD_DO_GO_AROUND, "DO_GO_AROUND (191)"),
+    (mavlink.MAV_CMD_DO_SET_MODE, "DO_SET_MODE (176)"),
+    (mavlink.MAV_CMD_DO_FENCE_ENABLE, "DO_FENCE_ENABLE (207) is not known to leave"),
+    (31000, "WAYPOINT_USER_1 (31000) is not known"),
+    (40000, "command 40000 is not known"),
+])
+def test_commands_off_the_allow_list_cannot_be_verified(irchel, command, fragment):
+    s, result = irchel
+    moved = _with_item(build_mission(result.path, s, ExportSettings()), 2, command)
+    report = assess(moved, s)
+    assert not report.safe
+    assert report.problems() == [f"seq 2: {fragment}" + report.problems()[0].split(fragment)[1]]
+    assert report.problems()[0].endswith("it cannot be verified")
+
+
+@pytest.mark.parametrize("command", sorted(HARMLESS_COMMANDS))
+def test_harmless_commands_are_allowed(irchel, command):
+    s, result = irchel
+    assert assess(_with_item(build_mission(result.path, s, ExportSettings()), 2, command), s).safe
+
+
+@pytest.mark.parametrize("offset", [40_000.0, 100_000.0])
+def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_scene):
+    """No zones, 40 km / 100 km east: the takeoff climbs where the check expects it."""
+    data = scene(bounds={"min": [offset, 0, 0], "max": [offset + 100, 100, 150]},
+                 start=[offset + 5, 5, 140], goal=[offset + 95, 90, 120], nfz=[])
+    s = parse_scenario(data)
+    result = plan(s, particles=10, iterations=5)
+    assert result.feasible
+    exported = export_mission(result.path, s, ExportSettings())
+    route = exported.report.route.points
+    assert np.linalg.norm(route[1, :2] - route[2, :2]) < 0.02  # climb top is the takeoff
+    assert np.linalg.norm(route[2] - s.start) < 0.02
+    tilt = np.linalg.norm(route[0, :2] - s.start[:2])  # the geodetic vertical is tilted
+    assert tilt == pytest.approx(140 * offset / 6.38e6, rel=0.01)
+    out = tmp_path / "far.plan"
+    write_mission(out, exported.mission, s)
+    check = CliRunner().invoke(main, ["check", str(out), str(write_scene(data))])
+    assert check.exit_code == 0, check.output
+    legs = _file_legs(out, ".plan", data["origin"])
+    assert np.linalg.norm(legs[2] - s.start) < 0.02 and np.linalg.norm(legs[-2] - s.goal) < 0.02

@@ -5,9 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import scene, walled_scene
+from scenes import random_scene
 
-from uavplan import parse_scenario, plan
+from uavplan import parse_scenario, plan, planner
 from uavplan.cost import segment_squared_distances
+from uavplan.flyable import ROUNDING_MARGIN
+from uavplan.planner import DEFAULT_HANDLES, OUTPUT_SPACING, PLANNING_MARGIN, default_samples
+from uavplan.pso import SwarmResult
 from uavplan.scenario import ALGORITHMS
 
 EASY = scene(
@@ -90,10 +94,19 @@ def test_result_records_histories_and_settings():
     assert result.wall_time > 0
 
 
-def test_handles_and_samples_can_be_overridden():
-    result = plan(parse_scenario(EASY), handles=3, samples=40)
-    assert (result.handle_count, result.sample_count) == (3, 40)
-    assert result.handles.shape == (3, 3)
+def test_handles_and_samples_can_be_overridden(monkeypatch):
+    s = parse_scenario(EASY)
+    assert DEFAULT_HANDLES != 5 and default_samples(s) != 40
+    built = []
+    real = planner.build_problem
+    monkeypatch.setattr(planner, "build_problem", lambda *a: built.append(a[1:]) or real(*a))
+    result = plan(s, handles=5, samples=40)
+    assert built == [(5, 40)]  # the swarm searched 5 handles on 40 samples
+    assert (result.handle_count, result.sample_count) == (5, 40)
+    assert result.handles.shape == (5, 3)
+    default = plan(s)
+    assert default.handles.shape == (DEFAULT_HANDLES, 3) and built[-1] == (DEFAULT_HANDLES,
+                                                                          default_samples(s))
 
 
 def test_walled_off_goal_is_reported_infeasible():
@@ -101,3 +114,55 @@ def test_walled_off_goal_is_reported_infeasible():
     result = plan(s, particles=20, iterations=20)
     assert not result.feasible
     assert result.min_clearance < s.clearance
+
+
+def _fixed_swarm(position):
+    """A stand-in for the optimiser that returns ``position`` as the best handles."""
+
+    def optimise(problem, lower, upper, variant, particles, iterations, rng, progress=None):
+        x = np.asarray(position, float)[None]
+        cost = float(problem(x)[0])
+        return SwarmResult(x[0], cost, np.full(iterations, cost), np.zeros(iterations),
+                           np.ones(iterations, dtype=int))
+
+    return optimise
+
+
+def test_a_polyline_through_a_zone_between_its_samples_is_not_feasible(monkeypatch):
+    # Straight path, a 5 cm zone centred on it halfway between two 0.5 m samples: every
+    # sample clears it by 0.2 m (> the 0.1 m clearance) but the polyline crosses it.
+    start, goal = np.array([5.0, 50.0, 20.0]), np.array([95.0, 50.0, 20.0])
+    s = parse_scenario(scene(start=start.tolist(), goal=goal.tolist(), clearance=0.1,
+                             nfz=[{"center": [50.25, 50.0, 20.0], "radius": 0.05}]))
+    handles = [start + (goal - start) * k / 4 for k in (1, 2, 3)]
+    monkeypatch.setattr(planner, "optimise", _fixed_swarm(np.ravel(handles)))
+    result = plan(s, samples=50)
+    assert not result.feasible
+    assert result.min_clearance == pytest.approx(-0.05, abs=1e-6)  # exact, between samples
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_feasible_means_the_polyline_clears_by_the_export_margin(seed):
+    data = random_scene(seed, n_nfz=30, clearance=1.0)
+    s = parse_scenario(data)
+    result = plan(s, particles=30, iterations=40)
+    assert result.feasible
+    assert _clearances(result) >= s.clearance + ROUNDING_MARGIN
+    assert result.min_clearance == pytest.approx(_clearances(result), abs=1e-9)
+    gaps = np.linalg.norm(np.diff(result.path, axis=0), axis=1)
+    # evenly spaced along the path: about every 0.5 m (they were 1.3-2.1 m apart)
+    assert gaps.max() <= OUTPUT_SPACING * 1.01
+    if result.curve != "polyline":
+        assert gaps.min() >= OUTPUT_SPACING * 0.9
+
+
+def test_a_zone_the_cost_inflates_into_the_plane_is_not_pruned():
+    # Planar at z = 15 with clearance 1; the zone's surface is 1.01 m below the plane,
+    # right under the straight line: clear by clearance + 0.1 m only around its top.
+    s = parse_scenario(scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]},
+                             start=[5, 50, 15], goal=[95, 50, 15], clearance=1.0,
+                             nfz=[{"center": [50, 50, 15 - 5 - 1.01], "radius": 5}]))
+    centers, radii = planner._relevant_zones(s)
+    assert len(centers) == 1 and radii[0] == pytest.approx(5 + 1 + PLANNING_MARGIN)
+    result = plan(s)
+    assert result.feasible and _clearances(result) >= 1.0 + ROUNDING_MARGIN

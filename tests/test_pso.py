@@ -13,6 +13,7 @@ from uavplan.pso import (
     DynamicNeighbourhood,
     GlobalBest,
     InertiaVelocity,
+    Variant,
     diversity,
     optimise,
 )
@@ -37,9 +38,25 @@ def test_constriction_velocity_formula():
 
 def test_inertia_falls_linearly_from_0_6_to_0_2():
     rule = InertiaVelocity()
-    assert [rule.inertia(t, 100) for t in (0, 50, 100)] == pytest.approx([0.6, 0.4, 0.2])
-    v = rule(np.array([1.0]), np.array([2.0]), np.array([3.0]), 0.5, 0.25, 50, 100)
+    # 101 iterations t = 0 .. 100: steps of 0.004, 0.2 exactly at the last one
+    assert [rule.inertia(t, 101) for t in (0, 1, 50, 100)] == pytest.approx([0.6, 0.596, 0.4, 0.2])
+    assert rule.inertia(1, 1) == rule.inertia(0, 1) == 0.6
+    v = rule(np.array([1.0]), np.array([2.0]), np.array([3.0]), 0.5, 0.25, 50, 101)
     assert v == pytest.approx([0.4 * 1 + 2.0 * 0.5 * 2 + 1.5 * 0.25 * 3])
+
+
+def test_the_loop_uses_inertia_0_6_first_and_0_2_last():
+    """The weights the loop really applies, read back from its velocity updates."""
+    used = []
+
+    class Recording(InertiaVelocity):
+        def __call__(self, v, to_personal, to_social, r1, r2, t, total):
+            used.append(self.inertia(t, total))
+            return super().__call__(v, to_personal, to_social, r1, r2, t, total)
+
+    variant = Variant("wpso", Recording(), GlobalBest())
+    optimise(sphere, np.zeros(2), np.ones(2), variant, 5, 6, np.random.default_rng(0))
+    assert used == pytest.approx([0.6, 0.52, 0.44, 0.36, 0.28, 0.2])
 
 
 def test_paper_parameters():
@@ -51,33 +68,55 @@ def test_paper_parameters():
 
 
 def test_neighbourhood_follows_best_personal_best_among_nearest():
+    # Current positions pair particles {0, 1} and {2, 3}; personal bests pair {0, 2}
+    # and {1, 3}: a rule measuring nearness between personal bests gives other targets.
     x = np.array([[0.0], [1.0], [10.0], [11.0]])
-    pbest = np.array([[0.5], [1.5], [10.5], [11.5]])
+    pbest = np.array([[0.5], [10.5], [1.5], [11.5]])
     cost = np.array([5.0, 1.0, 3.0, 4.0])
     rule = DynamicNeighbourhood()
     # t = 1 of 4 with 4 particles: nhsize = 1 + 1 * 4/4 = 2.
     targets, k = rule(x, pbest, cost, 1, 4)
     assert k == 2
-    assert targets[:, 0] == pytest.approx([1.5, 1.5, 10.5, 10.5])
+    assert targets[:, 0] == pytest.approx([10.5, 10.5, 1.5, 1.5])  # by current position
+    # (by personal best it would be [1.5, 10.5, 1.5, 10.5])
     # t = 0: nhsize = 1, every particle follows its own personal best.
     targets, k = rule(x, pbest, cost, 0, 4)
     assert k == 1
     assert targets == pytest.approx(pbest)
 
 
-@pytest.mark.parametrize(("particles", "iterations"), [(100, 100), (200, 150), (30, 40)])
-def test_neighbourhood_size_follows_eq_12(particles, iterations):
+def test_neighbourhood_includes_the_particle_itself():
+    x = np.array([[0.0], [3.0], [4.0]])
+    pbest = np.array([[7.0], [8.0], [9.0]])
+    cost = np.array([1.0, 2.0, 3.0])
+    # k = 2: particle 0's nearest are itself and particle 1; particle 2's itself and 1
+    targets, k = DynamicNeighbourhood()(x, pbest, cost, 1, 3)  # 1 + 1 * 3/3 = 2
+    assert k == 2
+    assert targets[:, 0] == pytest.approx([7.0, 8.0, 8.0])
+
+
+@pytest.mark.parametrize(("particles", "iterations", "expected"), [
+    # eq. 12 by hand: nhsize(t) = 1 + t * N_pop / MaxIt, the particles followed ceil(nhsize)
+    (6, 4, [1, 3, 4, 6]),  # 1, 2.5, 4, 5.5
+    (10, 4, [1, 4, 6, 9]),  # 1, 3.5, 6, 8.5: N_pop > 2 MaxIt, never the whole swarm
+    (5, 3, [1, 3, 5]),  # 1, 2.67, 4.33
+    (4, 8, [1, 2, 2, 3, 3, 4, 4, 4]),  # 1, 1.5, 2, 2.5, 3, 3.5, 4 (capped), 4
+])
+def test_neighbourhood_size_follows_eq_12(particles, iterations, expected):
     result = optimise(
         sphere, np.zeros(4), np.ones(4), VARIANTS["npso"], particles, iterations,
         np.random.default_rng(0),
     )
-    sizes = result.neighbourhood_history
-    expected = [min(particles, math.ceil(1 + t * particles / iterations - 1e-9))
-                for t in range(iterations)]
-    assert sizes.tolist() == expected
-    assert sizes[0] == 1
-    assert sizes[-1] == particles  # the whole swarm at the end (N_pop < 2 MaxIt)
-    assert np.all(np.diff(sizes) >= 0)
+    assert result.neighbourhood_history.tolist() == expected
+
+
+def test_paper_cases_reach_the_whole_swarm_by_the_last_iteration():
+    for particles, iterations in [(100, 100), (200, 150)]:
+        sizes = optimise(sphere, np.zeros(2), np.ones(2), VARIANTS["npso"], particles,
+                         iterations, np.random.default_rng(0)).neighbourhood_history
+        assert sizes[0] == 1 and sizes[-1] == particles and np.all(np.diff(sizes) >= 0)
+    assert DynamicNeighbourhood().size(1, 100, 100) == 2  # 1 + 1 * 100/100
+    assert DynamicNeighbourhood().size(1, 150, 200) == 3  # ceil(2.33)
 
 
 def test_global_variants_follow_the_whole_swarm():

@@ -47,8 +47,11 @@ class InertiaVelocity:
     c2: float = 1.5
 
     def inertia(self, t: int, total: int) -> float:
-        """w(t) for iteration t of ``total`` (eq. 9): w_start at t=0, w_end at t=total."""
-        return self.w_start - t * (self.w_start - self.w_end) / total
+        """w(t) for iteration t = 0 .. total - 1 (eq. 9): w_start at the first iteration,
+        w_end exactly at the last (the paper's 0.6 -> 0.2); w_start when total is 1."""
+        if total <= 1:
+            return self.w_start
+        return self.w_start - t * (self.w_start - self.w_end) / (total - 1)
 
     def __call__(self, v, to_personal, to_social, r1, r2, t: int, total: int) -> np.ndarray:
         w = self.inertia(t, total)

@@ -46,7 +46,8 @@ def _farthest_reach(
     for first in range(i + 1, len(path), _BLOCK):
         ends = np.arange(first, min(first + _BLOCK, len(path)))
         close = _max_deviation(path, i, ends) <= tolerance
-        ok = close & _clear(path[i], path[ends], scenario, margin) & _inside(path[ends], scenario)
+        ok = close & _inside(path[ends], scenario)
+        ok[ok] = _clear(path[i], path[ends[ok]], scenario, margin)
         if ok.any():
             best = int(ends[ok][-1])
         if not close.any():
@@ -75,13 +76,20 @@ def _max_deviation(path: np.ndarray, i: int, ends: np.ndarray) -> np.ndarray:
 
 
 def _clear(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float) -> np.ndarray:
-    """Whether each chord ``a -> ends[k]`` clears every zone by clearance + margin."""
-    if scenario.nfz_count == 0:
+    """Whether each chord ``a -> ends[k]`` clears every zone by clearance + margin.
+
+    The chords lie in the bounding box of ``a`` and ``ends``; a zone farther than its
+    reach from that box cannot touch any of them and is not measured.
+    """
+    if scenario.nfz_count == 0 or len(ends) == 0:
         return np.ones(len(ends), dtype=bool)
-    starts = np.broadcast_to(a, ends.shape)
-    dist = np.sqrt(segment_squared_distances(starts, ends, scenario.nfz_centers))
     reach = scenario.nfz_radii + scenario.clearance + margin
-    return np.all(dist >= reach, axis=1)
+    low, high = np.minimum(a, ends.min(axis=0)), np.maximum(a, ends.max(axis=0))
+    gap = np.maximum(low - scenario.nfz_centers, 0.0) + np.maximum(scenario.nfz_centers - high, 0.0)
+    near = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) < reach**2 * (1 + 1e-9) + 1e-9)
+    starts = np.broadcast_to(a, ends.shape)
+    dist = np.sqrt(segment_squared_distances(starts, ends, scenario.nfz_centers[near]))
+    return np.all(dist >= reach[near], axis=1)
 
 
 def _inside(points: np.ndarray, scenario: Scenario) -> np.ndarray:

@@ -7,8 +7,11 @@ item's position, so one more than ``TAKEOFF_OFFSET`` m away cannot be verified);
 level to its position, then descends vertically; a position of 0, 0 means
 "here". ``RETURN_TO_LAUNCH`` ends the route: the autopilot flies it at its own
 return altitude, which no mission file records, so it is reported as not checked.
-Anything that does not fly a straight leg (splines, loiter circles, jumps,
-terrain frames) cannot be verified and counts as unsafe.
+Anything that does not fly a straight leg (splines, loiter circles, terrain
+frames) cannot be verified and counts as unsafe, and so does every command not on
+the explicit allow-list :data:`HARMLESS_COMMANDS` of commands that change neither
+where the vehicle flies nor what its altitudes mean (``DO_SET_HOME``, ``DO_JUMP``,
+``DO_CHANGE_ALTITUDE``, ``DO_REPOSITION``, ``DO_LAND_START``, unknown numbers ...).
 
 Every leg is judged against every NFZ with the exact segment-sphere distance and,
 except the climb from and the descent to the ground, against the bounds.
@@ -21,14 +24,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
 
 from ..cost import segment_squared_distances
 from ..errors import InputError, UnsafeMissionError
 from ..geodesy import geodetic2local
 from ..scenario import Scenario
 from .item import (
-    MAV_CMD_DO_JUMP,
-    MAV_CMD_NAV_DELAY,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LAST,
     MAV_CMD_NAV_LOITER_TIME,
@@ -48,6 +50,41 @@ from .model import Mission
 BOUNDS_SLACK = 0.01  # m: the 1e-7 degree resolution of item coordinates
 TAKEOFF_OFFSET = 0.5  # m: largest horizontal distance of a takeoff position from the climb
 CLEARANCE_SLACK = 1e-6  # m: floating-point slack of the geodetic conversion
+# The only commands the route replay steps over: each changes how or when the vehicle
+# flies, or what its payload does, but never where it flies or what its altitudes mean.
+# Everything else that is not a positional NAV command below (DO_SET_HOME, DO_JUMP,
+# DO_CHANGE_ALTITUDE, DO_REPOSITION, DO_LAND_START, DO_GO_AROUND, CONDITION_CHANGE_ALT,
+# DO_SET_MODE, any unknown number) makes the mission unverifiable.
+HARMLESS_COMMANDS = frozenset({
+    mavlink.MAV_CMD_NAV_DELAY,  # hovers where it is
+    mavlink.MAV_CMD_DO_CHANGE_SPEED,
+    mavlink.MAV_CMD_CONDITION_DELAY,  # CONDITION_*: when the next DO_ command runs ...
+    mavlink.MAV_CMD_CONDITION_DISTANCE,
+    mavlink.MAV_CMD_CONDITION_YAW,  # ... or which way the vehicle faces
+    mavlink.MAV_CMD_DO_SET_SERVO, mavlink.MAV_CMD_DO_REPEAT_SERVO,
+    mavlink.MAV_CMD_DO_SET_RELAY, mavlink.MAV_CMD_DO_REPEAT_RELAY,
+    mavlink.MAV_CMD_DO_SET_ROI, mavlink.MAV_CMD_DO_SET_ROI_LOCATION,  # where to look
+    mavlink.MAV_CMD_DO_SET_ROI_NONE, mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET,
+    mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, mavlink.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL,
+    mavlink.MAV_CMD_DO_DIGICAM_CONFIGURE, mavlink.MAV_CMD_DO_DIGICAM_CONTROL,
+    mavlink.MAV_CMD_DO_MOUNT_CONFIGURE, mavlink.MAV_CMD_DO_MOUNT_CONTROL,
+    mavlink.MAV_CMD_DO_MOUNT_CONTROL_QUAT,
+    mavlink.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, mavlink.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+    mavlink.MAV_CMD_DO_TRIGGER_CONTROL, mavlink.MAV_CMD_DO_CONTROL_VIDEO,
+    mavlink.MAV_CMD_IMAGE_START_CAPTURE, mavlink.MAV_CMD_IMAGE_STOP_CAPTURE,
+    mavlink.MAV_CMD_VIDEO_START_CAPTURE, mavlink.MAV_CMD_VIDEO_STOP_CAPTURE,
+})
+_UNVERIFIABLE = {  # why some well-known commands cannot be followed
+    mavlink.MAV_CMD_DO_JUMP: "repeats legs that are not checked",
+    mavlink.MAV_CMD_DO_JUMP_TAG: "repeats legs that are not checked",
+    mavlink.MAV_CMD_DO_SET_HOME: "moves the home that relative altitudes are measured from",
+    mavlink.MAV_CMD_DO_CHANGE_ALTITUDE: "changes the altitude the vehicle flies at",
+    mavlink.MAV_CMD_CONDITION_CHANGE_ALT: "changes the altitude the vehicle flies at",
+    mavlink.MAV_CMD_DO_REPOSITION: "sends the vehicle to a position off the route",
+    mavlink.MAV_CMD_DO_LAND_START: "starts a landing sequence the autopilot may jump to",
+    mavlink.MAV_CMD_DO_GO_AROUND: "climbs away from a landing along no checked leg",
+    mavlink.MAV_CMD_DO_SET_MODE: "changes the flight mode",
+}
 _STRAIGHT = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TO_ALT)
 _CIRCLING = (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME)  # straight when radius 0
 _RELATIVE = (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
@@ -130,14 +167,16 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         if cmd == MAV_CMD_NAV_RETURN_TO_LAUNCH:
             return_seq = item.seq
             break
-        if cmd == MAV_CMD_DO_JUMP:
-            unverified.append(f"{label}: DO_JUMP repeats legs that are not checked")
+        if cmd in HARMLESS_COMMANDS:
+            continue  # known not to move the vehicle or its altitude reference
+        if cmd > MAV_CMD_NAV_LAST:
+            reason = _UNVERIFIABLE.get(cmd, "is not known to leave the route and its"
+                                            " altitude reference alone")
+            unverified.append(f"{label}: {_command_name(cmd)} {reason}; it cannot be verified")
             continue
-        if cmd > MAV_CMD_NAV_LAST or cmd == MAV_CMD_NAV_DELAY:
-            continue  # DO_/CONDITION_ commands and delays do not move the vehicle
         straight = cmd in _STRAIGHT or (cmd in _CIRCLING and item.param3 == 0.0)
         if not (straight or cmd in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_LAND)):
-            unverified.append(f"{label}: command {cmd} does not fly a straight leg")
+            unverified.append(f"{label}: {_command_name(cmd)} does not fly a straight leg")
             continue
         if item.frame not in _RELATIVE + _ABSOLUTE:
             unverified.append(f"{label}: frame {item.frame} is not a global altitude frame")
@@ -230,6 +269,14 @@ def _return_note(route: FlownRoute, scenario: Scenario) -> str:
     top = float(np.max(scenario.nfz_centers[crossed, 2] + reach[crossed]) - route.points[0, 2])
     zones = ", ".join(f"nfz[{i}]" for i in crossed)
     return note + f"; its line home passes over {zones}: return above {top:.1f} m or --end land"
+
+
+def _command_name(cmd: int) -> str:
+    """``DO_SET_HOME (179)``, or ``command 60000`` for a number MAVLink does not define."""
+    entry = mavlink.enums["MAV_CMD"].get(cmd)
+    if entry is None or entry.name.endswith("ENUM_END"):
+        return f"command {cmd}"
+    return f"{entry.name.removeprefix('MAV_CMD_')} ({cmd})"
 
 
 def _fmt(p: np.ndarray) -> str:
