@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
+from pymavlink import mavwp
+from pymavlink.dialects.v20 import common as mavlink
 
 A, F = 6378137.0, 1 / 298.257223563  # WGS84
 E2 = F * (2 - F)
@@ -35,3 +39,45 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float
     denominator = float(ab @ ab)
     t = 0.0 if denominator == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / denominator))
     return float(np.linalg.norm(a + t * ab - p))
+
+
+def file_legs(path, suffix, origin: dict):
+    """Flown polyline (local ENU m) read from a .plan with json or a .waypoints with pymavlink.
+
+    Our missions fly: home (ground) -> straight up to the takeoff altitude -> every
+    positional item in order; a LAND item adds the descent at its position.
+    """
+    if suffix == ".plan":
+        doc = json.loads(path.read_text())["mission"]
+        home = doc["plannedHomePosition"]
+        rows = [(it["command"], it["frame"], *it["params"][4:7]) for it in doc["items"]]
+    else:
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(path))
+        first, *items = loader.wpoints
+        home = [first.x, first.y, first.z]
+        rows = [(w.command, w.frame, w.x, w.y, w.z) for w in items]
+    def local(lat, lon, alt):
+        return enu(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
+
+    points = [local(*home)]
+    rows_alt = [0.0]  # relative altitude of the last position
+    for command, frame, lat, lon, alt in rows:
+        if frame != mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT:
+            assert command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                               mavlink.MAV_CMD_DO_CHANGE_SPEED)
+            continue
+        if command == mavlink.MAV_CMD_NAV_TAKEOFF:
+            points.append(local(home[0], home[1], home[2] + alt))
+        if command == mavlink.MAV_CMD_NAV_LAND:
+            points.append(local(lat, lon, home[2] + rows_alt[-1]))
+        points.append(local(lat, lon, home[2] + alt))
+        rows_alt.append(alt)
+    return np.array(points)
+
+
+def leg_clearance(path: Path, scenario: dict) -> float:
+    """Smallest distance (m) of the file's flown legs from any zone's surface."""
+    legs = file_legs(path, path.suffix, scenario["origin"])
+    return min(point_segment_distance(np.array(zone["center"], float), a, b) - zone["radius"]
+               for a, b in zip(legs[:-1], legs[1:], strict=True) for zone in scenario["nfz"])

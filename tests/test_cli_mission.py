@@ -115,7 +115,8 @@ def test_check_passes_our_missions(mission_files, suffix):
     result = _run("check", files[suffix], source)
     assert result.exit_code == 0, result.output
     first = result.stdout.splitlines()[0]
-    assert "items" in first and "min clearance" in first and "1 m required" in first
+    assert "items" in first and "min clearance" in first
+    assert "2 m required (1 m clearance + 1 m track margin)" in first
     assert "return to launch" in result.stdout
 
 
@@ -167,3 +168,24 @@ def test_check_of_a_malformed_file_exits_2_in_a_real_process(tmp_path, write_sce
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and fragment in lines[0] and str(path) in lines[0]
     assert "Traceback" not in proc.stderr + proc.stdout
+
+
+@pytest.mark.parametrize(("firmware", "option", "margin"), [
+    ("ardupilot", [], 1.0), ("px4", [], 2.0), ("px4", ["--track-margin", "0.5"], 0.5),
+])
+def test_mission_legs_keep_the_clearance_plus_the_track_margin(
+        write_scene, tmp_path, firmware, option, margin):
+    """The legs of a written mission clear every zone by clearance + track margin, judged
+    by an independent segment check, and `check` holds the file to the same."""
+    from independent import leg_clearance
+
+    source = write_scene(scene(nfz=ZONES))
+    out = tmp_path / "m.waypoints"
+    result = _run("plan", source, "-o", out, "--firmware", firmware, *option)
+    assert result.exit_code == 0, result.output
+    assert f"(1 m clearance + {margin:g} m track margin)" in result.stderr
+    gap = leg_clearance(out, json.loads(source.read_text()))
+    assert gap >= 1.0 + margin
+    tighter = _run("check", out, source, "--track-margin", f"{gap - 1.0 + 0.05:g}")
+    assert tighter.exit_code == 4 and "UNSAFE" in tighter.stdout
+    assert _run("check", out, source, *option).exit_code == 0

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from conftest import scene
-from independent import enu, point_segment_distance
-from pymavlink import mavwp
+from independent import file_legs, point_segment_distance
 from pymavlink.dialects.v20 import common as mavlink
 from scenes import random_scene
 
@@ -32,41 +31,6 @@ ROOT = Path(__file__).resolve().parent.parent
 UNSEEN_SEEDS = range(100, 108)
 
 
-def _file_legs(path, suffix, origin: dict):
-    """Flown polyline (local ENU m) read from a .plan with json or a .waypoints with pymavlink.
-
-    Our missions fly: home (ground) -> straight up to the takeoff altitude -> every
-    positional item in order; a LAND item adds the descent at its position.
-    """
-    if suffix == ".plan":
-        doc = json.loads(path.read_text())["mission"]
-        home = doc["plannedHomePosition"]
-        rows = [(it["command"], it["frame"], *it["params"][4:7]) for it in doc["items"]]
-    else:
-        loader = mavwp.MAVWPLoader()
-        loader.load(str(path))
-        first, *items = loader.wpoints
-        home = [first.x, first.y, first.z]
-        rows = [(w.command, w.frame, w.x, w.y, w.z) for w in items]
-    def local(lat, lon, alt):
-        return enu(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
-
-    points = [local(*home)]
-    rows_alt = [0.0]  # relative altitude of the last position
-    for command, frame, lat, lon, alt in rows:
-        if frame != mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT:
-            assert command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
-                               mavlink.MAV_CMD_DO_CHANGE_SPEED)
-            continue
-        if command == mavlink.MAV_CMD_NAV_TAKEOFF:
-            points.append(local(home[0], home[1], home[2] + alt))
-        if command == mavlink.MAV_CMD_NAV_LAND:
-            points.append(local(lat, lon, home[2] + rows_alt[-1]))
-        points.append(local(lat, lon, home[2] + alt))
-        rows_alt.append(alt)
-    return np.array(points)
-
-
 @pytest.mark.parametrize("seed", UNSEEN_SEEDS)
 @pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
 def test_unseen_scenes_fly_legs_that_clear_every_nfz(tmp_path, seed, suffix):
@@ -80,7 +44,7 @@ def test_unseen_scenes_fly_legs_that_clear_every_nfz(tmp_path, seed, suffix):
     path = tmp_path / f"m{suffix}"
     write_mission(path, exported.mission, s)
 
-    legs = _file_legs(path, suffix, data["origin"])
+    legs = file_legs(path, suffix, data["origin"])
     centers = np.array([z["center"] for z in data["nfz"]])
     radii = np.array([z["radius"] for z in data["nfz"]])
     worst = min(point_segment_distance(c, a, b) - r
@@ -444,5 +408,5 @@ def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_
     write_mission(out, exported.mission, s)
     check = CliRunner().invoke(main, ["check", str(out), str(write_scene(data))])
     assert check.exit_code == 0, check.output
-    legs = _file_legs(out, ".plan", data["origin"])
+    legs = file_legs(out, ".plan", data["origin"])
     assert np.linalg.norm(legs[2] - s.start) < 0.02 and np.linalg.norm(legs[-2] - s.goal) < 0.02

@@ -9,29 +9,39 @@ import click
 from ..errors import UnsafeMissionError
 from ..mission.formats import read_mission
 from ..mission.safety import SafetyReport, assess
+from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..scenario import load_scenario
-from .common import report_errors
+from .common import FiniteRange, report_errors
 
 
 @click.command("check")
 @click.argument("mission", type=click.Path(path_type=Path))
 @click.argument("scenario", type=click.Path(path_type=Path))
+@click.option("--track-margin", "track_margin_m", type=FiniteRange(0.0, MAX_TRACK_MARGIN),
+              help="How far, m, the flown track may stray from the legs; legs must keep the"
+              " clearance plus this [the file's firmware: ardupilot"
+              f" {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g},"
+              f" other {TRACK_MARGINS['generic']:g}].")
 @report_errors
-def check_command(mission, scenario):
+def check_command(mission, scenario, track_margin_m):
     """Check the straight legs of MISSION (.plan or .waypoints) against SCENARIO.
 
     Every leg from home through the last item is judged with the exact
-    segment-sphere distance to every NFZ and against the bounds. Prints item
+    segment-sphere distance to every NFZ and against the bounds; a leg must
+    clear every NFZ by the scenario's clearance plus the --track-margin, so
+    that the track the autopilot flies around it keeps the clearance. Prints item
     count, length and clearance; exits 0 when safe, 4 with the offending legs
     listed, 2 on a malformed file.
 
     \b
-    Example:
-      uavplan check irchel.plan missions/irchel-park.json
+    Examples:
+      uavplan check missions/irchel-park.plan missions/irchel-park.json
+      uavplan check survey.waypoints missions/irchel-park.json --track-margin 0.5
     """
     loaded = read_mission(mission)
-    report = assess(loaded, load_scenario(scenario))
-    click.echo(summary(mission, len(loaded.items), report))
+    margin = track_margin(loaded.firmware, track_margin_m)
+    report = assess(loaded, with_track_margin(load_scenario(scenario), margin))
+    click.echo(summary(mission, len(loaded.items), report, margin))
     for note in report.notes:
         click.echo(f"note: {note}")
     problems = report.problems()
@@ -43,7 +53,7 @@ def check_command(mission, scenario):
         )
 
 
-def summary(path: Path, item_count: int, report: SafetyReport) -> str:
+def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0.0) -> str:
     """Item count, legs, length (m) and the smallest NFZ clearance (m) of a checked mission."""
     route = report.route
     nearest = ""
@@ -52,5 +62,7 @@ def summary(path: Path, item_count: int, report: SafetyReport) -> str:
         nearest = f" (nfz[{report.leg_nearest[k]}], leg {route.leg_name(k)})"
     clearance = (f"min clearance {report.min_clearance:.3f} m{nearest},"
                  f" {report.required:g} m required" if nearest else "no NFZ")
+    if nearest and margin:
+        clearance += f" ({report.required - margin:g} m clearance + {margin:g} m track margin)"
     return (f"{path}: {item_count} items, {len(route.points) - 1} legs, {route.length:.2f} m;"
             f" {clearance}")

@@ -15,6 +15,7 @@ from ..link.url import parse_url
 from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
+from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..plot import pyplot, save_plan_figure
 from ..scenario import (
     ALGORITHMS,
@@ -39,7 +40,8 @@ def _positive(high: float) -> FiniteRange:
 
 def _setting(name: str) -> click.IntRange:
     return click.IntRange(PLANNER_MINIMA[name], PLANNER_LIMITS[name])
-_MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items", "firmware")
+_MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items", "firmware",
+                    "track_margin")
 
 
 @click.command("plan")
@@ -71,6 +73,10 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
               help="Add NFZs no leg flies over or under as exclusion circles (.plan only).")
 @click.option("--firmware", type=click.Choice(FIRMWARES), default="ardupilot",
               show_default=True, help="Autopilot the mission is for.")
+@click.option("--track-margin", "track_margin_m", type=FiniteRange(0.0, MAX_TRACK_MARGIN),
+              help="How far, m, the flown track may stray from the straight legs; legs keep"
+              " the clearance plus this"
+              f" [ardupilot {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g}].")
 @click.option("--plot", type=click.Path(path_type=Path),
               help="Also draw the plan (top view, altitude profile) to a .png file.")
 @click.option("--upload", "upload_url", metavar="URL",
@@ -78,13 +84,16 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @report_errors
 def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
-                 end, speed, acceptance_radius, tolerance, max_items, geofence, firmware, plot,
-                 quiet, upload_url):
+                 end, speed, acceptance_radius, tolerance, max_items, geofence, firmware,
+                 track_margin_m, plot, quiet, upload_url):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
     A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
     that stay within --tolerance of the path, and the --end action; every leg
     is checked against every NFZ and the bounds before anything is written.
+    For a mission the path and its legs keep the scenario's clearance plus the
+    --track-margin, so that the track the autopilot really flies keeps the
+    clearance (check it afterwards with uavplan check-flight).
 
     Exits 0 with a feasible path, 2 on bad input, 3 when no feasible path was
     found, 4 when a flown leg would be unsafe (no file is written then).
@@ -113,6 +122,10 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     if plot is not None and plot.suffix.lower() != ".png":
         raise InputError(f"{plot}: --plot writes PNG: name the file .png")
     loaded = load_scenario(scenario)
+    margin = 0.0
+    if suffix not in (None, ".json"):
+        margin = track_margin(firmware, track_margin_m)
+        loaded = with_track_margin(loaded, margin)
     # fail on an unwritable output or a missing extra before spending time planning
     for target in (output, plot):
         if target is not None:
@@ -135,8 +148,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         raise NoFeasiblePathError(
             f"{scenario}: no feasible path found by {result.algorithm} (seed {result.seed}):"
             f" best path comes within {result.min_clearance:.2f} m of an NFZ surface,"
-            f" {result.scenario.clearance:g} m required; try more --particles/--iterations"
-            " or another --seed"
+            f" {result.scenario.clearance:g} m required{_margin_note(result.scenario, margin)};"
+            " try more --particles/--iterations or another --seed"
         )
     exported = None
     if suffix not in (None, ".json"):  # check every flown leg before anything is written
@@ -156,13 +169,21 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
                 click.echo(f"uavplan: warning: {line}", err=True)
             fence = f" and {len(exported.mission.fence)} fence items" if geofence else ""
             gap = exported.report.min_clearance
-            clear = f", legs clear every NFZ by >= {gap:.2f} m" if math.isfinite(gap) else ""
+            made_of = _margin_note(result.scenario, margin)
+            clear = (f", legs clear every NFZ by >= {gap:.2f} m{made_of}"
+                     if math.isfinite(gap) else "")
             click.echo(
                 f"wrote {output}: {len(exported.mission.items)} mission items{fence}{clear}",
                 err=True,
             )
         if vehicle_url is not None:
             upload_and_report(exported.mission, vehicle_url, quiet=quiet)
+
+
+def _margin_note(scenario, margin: float) -> str:
+    """How a mission's required clearance is made up, e.g. " (2 m clearance + 1 m track margin)"."""
+    base = scenario.clearance - margin
+    return f" ({base:g} m clearance + {margin:g} m track margin)" if margin else ""
 
 
 def _refuse_mission_options(ctx: click.Context) -> None:

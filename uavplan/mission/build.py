@@ -15,7 +15,8 @@ Conventions:
 * The vehicle **takes off** straight up at home to the start's altitude, then flies
   straight legs start -> waypoint 1 -> ... -> goal, then the end action.
 * Coordinates are rounded to 1e-7 degree (int32 ``x``/``y``) and altitudes to
-  1 mm; the reduction keeps ``QUANTISATION_MARGIN`` extra clearance for that.
+  1 cm, the resolution ArduPilot stores (so the legs judged are the legs it keeps);
+  the reduction keeps ``QUANTISATION_MARGIN`` extra clearance for that.
 * The first item has ``current = 1``, as QGroundControl and MAVSDK send it.
 """
 
@@ -81,9 +82,9 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     points = np.vstack([home_point(scenario), path[kept]])  # home, start, waypoints..., goal
     geo = local2geodetic(points, scenario.origin)
     home = Home(lat=deg_to_e7(geo[0, 0]) / 1e7, lon=deg_to_e7(geo[0, 1]) / 1e7,
-                alt=round(float(geo[0, 2]), 3))
+                alt=round(float(geo[0, 2]), 2))
     yaw = math.nan if settings.firmware == "px4" else 0.0  # PX4: NaN keeps its yaw mode
-    relative = [(g[0], g[1], round(float(g[2]) - home.alt, 3)) for g in geo[1:]]
+    relative = [(g[0], g[1], round(float(g[2]) - home.alt, 2)) for g in geo[1:]]
 
     takeoff_lat, takeoff_lon, takeoff_alt = relative[0]
     commands = [_nav(MAV_CMD_NAV_TAKEOFF, takeoff_lat, takeoff_lon, takeoff_alt, param4=yaw)]

@@ -1,0 +1,38 @@
+"""How far a flown track strays from its straight legs, and the clearance legs need for it.
+
+An autopilot does not fly its legs exactly: ArduPilot Copter rounds every corner (its
+S-curves blend one leg into the next around ``WPNAV_RADIUS``), PX4 tracks with an error
+and overshoots when it brakes for the last waypoint before ``LAND``. The *track margin*
+is the distance the track may stray from the legs; legs that clear every zone by the
+scenario's clearance plus the margin give a track that clears it by the clearance.
+
+Defaults, measured on the SITLs in ``../shared`` (largest 3D distance of the flown
+track from the mission's legs, judged by ``uavplan check-flight --mission``, default
+speeds, no wind; the README has the figures): ArduPilot Copter 0.74 m, PX4 1.33 m
+(1.3-1.5 m in other flights); :data:`TRACK_MARGINS` rounds them up with room to spare.
+A real airframe in wind strays more: measure yours and set ``--track-margin``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from ..errors import InputError
+from ..scenario import Scenario
+
+TRACK_MARGINS = {"ardupilot": 1.0, "px4": 2.0, "generic": 2.0}  # m
+MAX_TRACK_MARGIN = 1000.0  # m
+
+
+def track_margin(firmware: str, override: float | None = None) -> float:
+    """The track margin (m) for ``firmware``; ``override`` (m, >= 0) replaces the default."""
+    if override is None:
+        return TRACK_MARGINS.get(firmware, TRACK_MARGINS["generic"])
+    if not 0.0 <= override <= MAX_TRACK_MARGIN:
+        raise InputError(f"--track-margin must be 0-{MAX_TRACK_MARGIN:g} m (got {override:g})")
+    return override
+
+
+def with_track_margin(scenario: Scenario, margin: float) -> Scenario:
+    """``scenario`` with the clearance its mission's legs must keep: clearance + ``margin`` (m)."""
+    return replace(scenario, clearance=scenario.clearance + margin)
