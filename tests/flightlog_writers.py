@@ -121,8 +121,10 @@ def write_ulog(path: Path, flight: np.ndarray, home: bool = True) -> None:
 # missions/irchel-park.json, flown at 5 m/s, logged at 10 Hz. Regenerate with
 #     python tests/flightlog_writers.py
 ROOT = Path(__file__).resolve().parents[1]
+FLOWN = ROOT / "tests" / "flightlogs"
 FIXTURES = {
-    # the bundled mission's route (missions/irchel-park.waypoints): clean
+    # the route of the mission flown in SITL (tests/flightlogs/flown-irchel-park.waypoints,
+    # a copy of the bundled mission of 2026-12-14): clean
     "clean": None,
     # start to goal in a straight line, through five NFZ
     "nfz": [[20, 20, 0], [20, 20, 10], [380, 370, 20], [380, 370, 0]],
@@ -141,7 +143,7 @@ def fixture_flight(name: str) -> np.ndarray:
     scenario = load_scenario(ROOT / "missions" / "irchel-park.json")
     route = FIXTURES[name]
     if route is None:
-        route = flown_route(read_mission(ROOT / "missions" / "irchel-park.waypoints"),
+        route = flown_route(read_mission(FLOWN / "flown-irchel-park.waypoints"),
                             scenario).points
     return fly(np.array(route, dtype=float), scenario.origin)
 

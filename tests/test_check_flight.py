@@ -38,6 +38,9 @@ from uavplan.track_check import check_track
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"
 IRCHEL = "missions/irchel-park.json"
+# the missions the SITL logs flew: copies of the bundled ones of 2026-12-14
+FLOWN_PLAN = "tests/flightlogs/flown-irchel-park.plan"
+FLOWN_WPL = "tests/flightlogs/flown-irchel-park.waypoints"
 ORIGIN = Origin(47.397742, 8.545594, 488.0)
 WRITERS = {".tlog": write_tlog, ".bin": write_dataflash, ".ulg": write_ulog}
 
@@ -46,14 +49,14 @@ CASES = [
     ("tests/flightlogs/clean.tlog", [], "check-flight-clean-tlog.txt", 0),
     ("tests/flightlogs/nfz.tlog", [], "check-flight-nfz-tlog.txt", 4),
     ("tests/flightlogs/bounds.tlog", [], "check-flight-bounds-tlog.txt", 4),
-    ("tests/flightlogs/clean.ulg", ["--mission", "missions/irchel-park.plan", "--altitude",
+    ("tests/flightlogs/clean.ulg", ["--mission", FLOWN_PLAN, "--altitude",
                                     "relative"], "check-flight-clean-ulg-mission.txt", 0),
     # real SITL flights of the bundled mission (tests/trim_sitl_logs.py says how): ArduPilot
     # flies 0.2 m closer to nfz[1] than the mission's legs (2.02 m) and breaks the 2 m
     ("tests/flightlogs/sitl-ardupilot.tlog", [], "check-flight-sitl-ardupilot-tlog.txt", 4),
-    ("tests/flightlogs/sitl-ardupilot.bin", ["--mission", "missions/irchel-park.waypoints"],
+    ("tests/flightlogs/sitl-ardupilot.bin", ["--mission", FLOWN_WPL],
      "check-flight-sitl-ardupilot-bin-mission.txt", 4),
-    ("tests/flightlogs/sitl-px4.ulg", ["--mission", "missions/irchel-park.plan"],
+    ("tests/flightlogs/sitl-px4.ulg", ["--mission", FLOWN_PLAN],
      "check-flight-sitl-px4-ulg-mission.txt", 0),
 ]
 
@@ -283,11 +286,11 @@ def test_relative_altitude_uses_the_missions_home(tmp_path, monkeypatch):
     write_tlog(log, flight)
     assert run(log, IRCHEL).exit_code == 4
     result = run(log, IRCHEL, "--altitude", "relative", "--mission",
-                 "missions/irchel-park.waypoints")
+                 FLOWN_WPL)
     assert result.exit_code == 0, result.output
     assert "altitude relative + home 488 m AMSL" in result.stdout
     home = tmp_path / "low-home.waypoints"
-    home.write_text((ROOT / "missions/irchel-park.waypoints").read_text().replace(
+    home.write_text((ROOT / FLOWN_WPL).read_text().replace(
         "\t488.0\t", "\t478.0\t", 1))  # planned home 10 m lower: the whole flight is
     low = run(log, IRCHEL, "--altitude", "relative", "--mission", home)
     assert "altitude relative + home 478 m AMSL" in low.stdout
@@ -307,7 +310,7 @@ def test_deviation_from_the_planned_route(tmp_path):
     from uavplan.mission.safety import flown_route
 
     scenario = parse_scenario(json.loads((ROOT / IRCHEL).read_text()))
-    route = flown_route(read_mission(ROOT / "missions/irchel-park.waypoints"), scenario).points
+    route = flown_route(read_mission(ROOT / FLOWN_WPL), scenario).points
     flown = route.copy()
     flown[4:6, 2] += 2.0  # two vertices 2 m higher: a 3D deviation only
     flown[7, 0] += 3.0  # one vertex 3 m east

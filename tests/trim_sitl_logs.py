@@ -1,7 +1,8 @@
 """Trim real SITL flight logs to the small fixtures in ``tests/flightlogs/sitl-*``.
 
 How the logs were recorded (2026-12-14, instance 7, own temp dirs): the bundled
-``missions/irchel-park.waypoints`` (ArduPilot) / ``.plan`` (PX4) was uploaded with
+``missions/irchel-park.waypoints`` (ArduPilot) / ``.plan`` (PX4) of that day (copied
+to ``tests/flightlogs/flown-irchel-park.*``) was uploaded with
 ``uavplan upload`` and flown in AUTO from arming to the automatic disarm after LAND,
 by a pymavlink ground-station script that also wrote the tlog
 (``mavutil.mavlink_connection(...).setup_logfile(path)``, MAVProxy's record layout)

@@ -12,7 +12,7 @@
 - a PX4 ULog (``.ulg``), by pyulog: ``vehicle_global_position`` (``lat``, ``lon``
   deg, ``alt`` m AMSL, ``timestamp`` µs); relative altitude is ``alt`` minus the
   altitude of the ``home_position`` in effect at that time (NaN before PX4 sets
-  home).
+  home); samples PX4 flags invalid (``lat_lon_valid``, ``alt_valid``) are dropped.
 
 into one :class:`Track`. The format is told by content: ULog's ``ULog`` magic,
 DataFlash's 0xA3 0x95 record header, a MAVLink start byte (0xFE or 0xFD) after the
@@ -179,6 +179,11 @@ def _read_ulog(path: Path) -> tuple[np.ndarray, str, list[str]]:
     data = min(positions, key=lambda d: d.multi_id).data
     time = data["timestamp"] / 1e6
     alt = data["alt"].astype(float)
+    lat, lon = data["lat"].astype(float), data["lon"].astype(float)
+    if "lat_lon_valid" in data:  # PX4 v1.15+ flags an estimate it does not trust
+        lat[data["lat_lon_valid"] == 0] = np.nan
+    if "alt_valid" in data:
+        alt[data["alt_valid"] == 0] = np.nan
     relative = np.full(time.shape, np.nan)
     homes = [d for d in log.data_list if d.name == "home_position" and d.multi_id == 0]
     notes = []
@@ -192,7 +197,7 @@ def _read_ulog(path: Path) -> tuple[np.ndarray, str, list[str]]:
         relative[known] = alt[known] - home_alt[k[known]]
     if np.isnan(relative).all():
         notes.append("the log has no home_position: relative altitude is unknown")
-    table = np.column_stack([time, data["lat"], data["lon"], alt, relative]).astype(float)
+    table = np.column_stack([time, lat, lon, alt, relative]).astype(float)
     return table, "vehicle_global_position", notes
 
 

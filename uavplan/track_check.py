@@ -245,16 +245,19 @@ def _zones(p: np.ndarray, t: np.ndarray,
     if scenario.nfz_count == 0:
         return [], []
     a, b = p[:-1], p[1:]
-    seg = zone_clearance(a, b, scenario)  # (N - 1, n)
-    pts = zone_clearance(p, p, scenario)  # (N, n)
     closest = []
     entries: list[ZoneEntry] = []
-    for zone in range(scenario.nfz_count):
-        k = int(np.argmin(seg[:, zone]))
-        s = _closest(a[k], b[k], scenario, zone)
-        closest.append(ZoneClearance(zone, float(seg[k, zone]), _at(t, k, s),
-                                     a[k] + s * (b[k] - a[k])))
-        entries += _entries(a, b, t, seg[:, zone], pts[:, zone] < 0, scenario, zone)
+    block = max(1, _CHUNK // len(p))  # zones per block: (N, block) arrays at most
+    for first in range(0, scenario.nfz_count, block):
+        zones = np.arange(first, min(first + block, scenario.nfz_count))
+        seg = zone_clearance(a, b, scenario, zones)  # (N - 1, block)
+        inside = zone_clearance(p, p, scenario, zones) < 0  # (N, block)
+        for j, zone in enumerate(zones):
+            k = int(np.argmin(seg[:, j]))
+            s = _closest(a[k], b[k], scenario, int(zone))
+            closest.append(ZoneClearance(int(zone), float(seg[k, j]), _at(t, k, s),
+                                         a[k] + s * (b[k] - a[k])))
+            entries += _entries(a, b, t, seg[:, j], inside[:, j], scenario, int(zone))
     return closest, sorted(entries, key=lambda e: e.time_in)
 
 
