@@ -253,6 +253,22 @@ def test_a_near_pass_below_the_clearance_is_a_shortfall(tmp_path):
     assert "enters" not in result.output
 
 
+def test_landing_inside_a_zone_is_still_inside_at_the_end(tmp_path):
+    # a zone around the landing spot, reaching the ground; the goal 20 m up is outside it
+    path = scenario_file(tmp_path, nfz=[{"center": [95, 60, 0], "radius": 6}])
+    log = log_file(tmp_path, [[5, 5, 0], [5, 5, 10], [95, 60, 10], [95, 60, 0]])
+    result = run(log, path)
+    assert result.exit_code == 4, result.output
+    (line,) = [x for x in result.stdout.splitlines() if x.startswith("UNSAFE")]
+    assert line.startswith("UNSAFE track enters nfz[0] at t=")
+    assert line.endswith(" m) and is still inside at the end of the flight")
+    # the judged part ends at the first sample 0.5 m or less above the ground
+    depth = float(line.split("(clearance ")[1].split(" m)")[0])
+    assert -6.0 <= depth <= -5.5
+    entry_time = 3.0 + 5.0 + 2.0 + np.hypot(90, 55) / 5.0 + 4.0 / 5.0  # down to 6 m above
+    assert f"at t={entry_time:.1f} s" in line
+
+
 # --- airborne window, ground and altitude reference ---------------------------------------
 
 def test_ground_below_zero_is_tolerated_and_ground_time_is_not_judged(tmp_path):
@@ -295,6 +311,15 @@ def test_relative_altitude_uses_the_missions_home(tmp_path, monkeypatch):
     low = run(log, IRCHEL, "--altitude", "relative", "--mission", home)
     assert "altitude relative + home 478 m AMSL" in low.stdout
     assert low.exit_code == 4  # ...and the landing is 10 m below the box's floor
+
+
+def test_relative_altitude_needs_it_in_the_log(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    log = tmp_path / "nohome.ulg"
+    write_ulog(log, fixture_flight("clean"), home=False)
+    assert run(log, IRCHEL).exit_code == 0
+    _one_error_line(run(log, IRCHEL, "--altitude", "relative"), "nohome.ulg",
+                    "relative altitude")
 
 
 def test_a_log_that_never_flies_is_clean_with_a_note(tmp_path):
