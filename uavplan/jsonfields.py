@@ -164,5 +164,7 @@ def json_text(value: Any, **options: Any) -> str:
 
 
 def shown(text: str, limit: int = 40) -> str:
-    """``text`` cut to ``limit`` characters for an error message (keys may be huge)."""
-    return text if len(text) <= limit else text[:limit] + "..."
+    """``text`` cut to ``limit`` characters for an error message (keys may be huge),
+    with unprintable characters (line breaks, NUL) escaped."""
+    cut = text if len(text) <= limit else text[:limit] + "..."
+    return cut if cut.isprintable() else repr(cut)[1:-1]

@@ -16,6 +16,8 @@ from typing import Any
 
 import click
 
+from .common import one_line
+
 # name -> (module in uavplan.cli, command object in it), in --help order
 _COMMANDS = {
     "plan": ("plan", "plan_command"),
@@ -75,7 +77,7 @@ class _Group(click.Group):
 
 
 def _one_line(err: click.ClickException) -> str:
-    message = " ".join(err.format_message().split())
+    message = one_line(" ".join(err.format_message().splitlines()))
     if len(message) > 300:  # a value echoed back may be huge: the line stays readable
         message = message[:300] + "..."
     ctx = getattr(err, "ctx", None)

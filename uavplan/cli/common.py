@@ -22,13 +22,22 @@ def report_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         try:
             return command(*args, **kwargs)
         except UavplanError as err:
-            click.echo(f"uavplan: error: {err}", err=True)
+            click.echo(f"uavplan: error: {one_line(str(err))}", err=True)
             sys.exit(err.exit_code)
         except KeyboardInterrupt:
             click.echo("uavplan: interrupted", err=True)
             sys.exit(130)
 
     return wrapper
+
+
+# what str.splitlines() splits on, and NUL: user text echoed in a message keeps it one line
+_LINE_BREAKS = {ord(c): repr(c)[1:-1] for c in "\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029\x00"}
+
+
+def one_line(text: str) -> str:
+    """``text`` with every line break escaped (a file's key or value may hold one)."""
+    return text.translate(_LINE_BREAKS)
 
 
 @contextmanager
