@@ -21,6 +21,7 @@ import pytest
 from click.testing import CliRunner
 from conftest import scene
 from flightlog_writers import (
+    BOOT_UNIX,
     fixture_flight,
     fly,
     write_dataflash,
@@ -163,6 +164,10 @@ def test_each_format_reads_back_the_flight(tmp_path, suffix, kind):
     np.testing.assert_allclose(track.lon, flight[:, 2], atol=1e-7)
     np.testing.assert_allclose(track.alt, flight[:, 3], atol=1e-3)
     np.testing.assert_allclose(track.relative_alt, flight[:, 4], atol=1e-3)
+    if kind == TLOG:  # the record times: when the ground station received each packet
+        np.testing.assert_allclose(track.received, BOOT_UNIX + flight[:, 0], atol=1e-6)
+    else:
+        assert np.isnan(track.received).all()
 
 
 @pytest.mark.parametrize("suffix", [".bin", ".ulg"])

@@ -57,7 +57,8 @@ class Track:
 
     ``time`` s since the autopilot booted; ``lat``, ``lon`` WGS84 degrees; ``alt``
     m AMSL as the autopilot reports it; ``relative_alt`` m above its home (NaN
-    where the log does not say).
+    where the log does not say); ``received`` UNIX s the ground station received
+    the sample (a tlog's record time; NaN in the autopilot's own logs).
     """
 
     time: np.ndarray
@@ -69,6 +70,7 @@ class Track:
     format: str  # one of FORMATS
     message: str  # the log message the positions came from
     notes: list[str] = field(default_factory=list)  # what was dropped or assumed
+    received: np.ndarray | None = None  # (N,) UNIX s, or None
 
     def __len__(self) -> int:
         return int(self.time.shape[0])
@@ -141,7 +143,7 @@ def _read_tlog(path: Path) -> tuple[np.ndarray, str, list[str]]:
                 others.add(sender)
                 continue
             rows.append((msg.time_boot_ms / 1e3, msg.lat * 1e-7, msg.lon * 1e-7,
-                         msg.alt / 1e3, msg.relative_alt / 1e3))
+                         msg.alt / 1e3, msg.relative_alt / 1e3, msg._timestamp))
     finally:
         log.close()
     notes: list[str] = []
@@ -149,7 +151,7 @@ def _read_tlog(path: Path) -> tuple[np.ndarray, str, list[str]]:
         names = ", ".join(f"{s}/{c}" for s, c in sorted(others))
         notes.append(f"used system/component {source[0]}/{source[1]}; ignored"
                      f" GLOBAL_POSITION_INT from {names}")
-    return np.array(rows, dtype=float).reshape(-1, 5), "GLOBAL_POSITION_INT", notes
+    return np.array(rows, dtype=float).reshape(-1, 6), "GLOBAL_POSITION_INT", notes
 
 
 def _read_dataflash(path: Path) -> tuple[np.ndarray, str, list[str]]:
@@ -163,10 +165,10 @@ def _read_dataflash(path: Path) -> tuple[np.ndarray, str, list[str]]:
             if msg is None:
                 break
             relative = getattr(msg, "RelHomeAlt", getattr(msg, "RelAlt", float("nan")))
-            rows.append((msg.TimeUS / 1e6, msg.Lat, msg.Lng, msg.Alt, relative))
+            rows.append((msg.TimeUS / 1e6, msg.Lat, msg.Lng, msg.Alt, relative, np.nan))
     finally:
         log.close()
-    return np.array(rows, dtype=float).reshape(-1, 5), "POS", []
+    return np.array(rows, dtype=float).reshape(-1, 6), "POS", []
 
 
 def _read_ulog(path: Path) -> tuple[np.ndarray, str, list[str]]:
@@ -175,7 +177,7 @@ def _read_ulog(path: Path) -> tuple[np.ndarray, str, list[str]]:
     log = ULog(str(path), message_name_filter_list=["vehicle_global_position", "home_position"])
     positions = [d for d in log.data_list if d.name == "vehicle_global_position"]
     if not positions:
-        return np.empty((0, 5)), "vehicle_global_position", []
+        return np.empty((0, 6)), "vehicle_global_position", []
     data = min(positions, key=lambda d: d.multi_id).data
     time = data["timestamp"] / 1e6
     alt = data["alt"].astype(float)
@@ -197,13 +199,13 @@ def _read_ulog(path: Path) -> tuple[np.ndarray, str, list[str]]:
         relative[known] = alt[known] - home_alt[k[known]]
     if np.isnan(relative).all():
         notes.append("the log has no home_position: relative altitude is unknown")
-    table = np.column_stack([time, lat, lon, alt, relative]).astype(float)
+    table = np.column_stack([time, lat, lon, alt, relative, np.full(time.shape, np.nan)])
     return table, "vehicle_global_position", notes
 
 
 def _assemble(path: Path, kind: str, message: str, table: np.ndarray,
               notes: list[str]) -> Track:
-    """(N, 5) time, lat, lon, alt, relative alt -> :class:`Track`.
+    """(N, 6) time, lat, lon, alt, relative alt, UNIX time -> :class:`Track`.
 
     Drops samples without a position and repeats; refuses a log with a reboot.
     """
@@ -231,7 +233,7 @@ def _assemble(path: Path, kind: str, message: str, table: np.ndarray,
     table = table[keep]
     return Track(
         time=table[:, 0].copy(), lat=table[:, 1].copy(), lon=table[:, 2].copy(),
-        alt=table[:, 3].copy(), relative_alt=table[:, 4].copy(),
+        alt=table[:, 3].copy(), relative_alt=table[:, 4].copy(), received=table[:, 5].copy(),
         source=str(path), format=kind, message=message, notes=notes,
     )
 

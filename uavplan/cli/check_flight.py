@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from pathlib import Path
 
 import click
+import numpy as np
 
 from ..errors import UnsafeMissionError
 from ..flightlog import read_track
@@ -34,7 +36,8 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet):
     The airborne part of the track (from just before it first rises 0.5 m above
     the start until just after it last comes down) is judged as a polyline:
     minimum clearance to every NFZ with time and position, every NFZ entry,
-    time outside the bounds. Times are seconds since the autopilot booted.
+    time outside the bounds. Times are seconds since the autopilot booted (a
+    tlog's header line also gives the UTC time its first sample was received).
 
     \b
     Exit codes: 0 the flight kept every clearance and stayed in the bounds,
@@ -82,8 +85,12 @@ def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
         reference = "altitude AMSL"
     else:
         reference = f"altitude relative + home {report.home_alt:g} m AMSL"
+    received = ""
+    if track.received is not None and np.isfinite(track.received[0]):
+        stamp = datetime.fromtimestamp(float(track.received[0]), UTC)
+        received = f" (received from {stamp:%Y-%m-%d %H:%M:%S} UTC)"
     lines = [f"{track.source}: {track.format}, {len(track)} {track.message} samples,"
-             f" t={track.time[0]:.1f}..{track.time[-1]:.1f} s; {reference}"]
+             f" t={track.time[0]:.1f}..{track.time[-1]:.1f} s{received}; {reference}"]
     times = report.times
     if times is None:
         lines.append(f"not airborne: never more than {AIRBORNE_HEIGHT:g} m above the start")
