@@ -364,7 +364,9 @@ def test_fuzz_option_values_urls_and_output_paths(runner, monkeypatch):
         runner.run(["plan", bad_input], {2}, f"plan input {bad_input}")
         runner.run(["check", bad_input, "scene.json"], {2}, f"check input {bad_input}")
         runner.run(["check", "m.plan", bad_input], {2}, f"check scenario {bad_input}")
-    assert runner.count >= OPTION_CASES + 2 * len(HOSTILE_URLS) + len(bad_outputs) + 18
+        runner.run(["upload", "m.plan", "--connect", "udpout:127.0.0.1:9", "--signing-key",
+                    bad_input], {2}, f"upload --signing-key {bad_input}")
+    assert runner.count >= OPTION_CASES + 2 * len(HOSTILE_URLS) + len(bad_outputs) + 24
 
 
 def _refuse_link(mission, url, **options):

@@ -8,13 +8,12 @@ import click
 
 from ..errors import InputError
 from ..fileio import check_writable
-from ..link.signing import read_signing_key
 from ..link.upload import download_mission
 from ..link.url import parse_url
 from ..mission.formats import READABLE_SUFFIXES, write_mission
 from ..mission.model import Home, Mission
 from .common import report_errors
-from .upload import link_options
+from .upload import link_options, signing_key_from
 
 
 @click.command("download")
@@ -40,7 +39,7 @@ def download_command(connect, baud, via, timeout, signing_key, autopilot, quiet,
         )
     check_writable(output)  # before a transfer that may take minutes
     url = parse_url(connect, baud)
-    key = read_signing_key(signing_key) if signing_key is not None else None
+    key = signing_key_from(signing_key)
     mission = download_mission(url, via=via, timeout=timeout, signing_key=key,
                                autopilot=autopilot)
     if mission.home is None and mission.items:

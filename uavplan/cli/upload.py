@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 
 import click
 
+from ..errors import InputError
 from ..link.signing import read_signing_key
 from ..link.upload import DEFAULT_ATTEMPTS, DEFAULT_TIMEOUT, VIAS, upload_mission
 from ..link.url import MAX_BAUD, LinkUrl, parse_url
@@ -69,11 +72,28 @@ def upload_command(mission_file, connect, baud, via, timeout, signing_key, autop
       uavplan upload irchel.plan --connect /dev/ttyUSB0 --baud 57600 --no-fence
     """
     url = parse_url(connect, baud)
-    key = read_signing_key(signing_key) if signing_key is not None else None
+    key = signing_key_from(signing_key)
     mission = read_mission(mission_file)
     upload_and_report(mission, url, via=via, timeout=timeout, fence=not no_fence,
                       signing_key=key, autopilot=autopilot, attempts=attempts,
                       item_copies=item_copies, quiet=quiet)
+
+
+def signing_key_from(path: Path | None) -> bytes | None:
+    """The key in ``path`` (None without one); a device or FIFO (``/dev/zero`` would be
+    read forever) or a file far larger than a key is refused first."""
+    if path is None:
+        return None
+    try:
+        info = os.stat(path)
+    except OSError:
+        return read_signing_key(path)  # its one-line "cannot read signing key" message
+    if stat.S_ISREG(info.st_mode) and info.st_size > 4096:
+        raise InputError(f"{path}: a signing key file holds 32 raw bytes or 64 hex digits"
+                         f" ({info.st_size} bytes found)")
+    if not stat.S_ISREG(info.st_mode) and not stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{path}: cannot read signing key: not a regular file")
+    return read_signing_key(path)
 
 
 def upload_and_report(mission: Mission, url: LinkUrl, quiet: bool = False, **options) -> None:
