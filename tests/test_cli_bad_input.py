@@ -197,3 +197,23 @@ def test_check_and_upload_refuse_a_malformed_mission_before_judging_or_connectin
     monkeypatch.setattr(upload_cli, "upload_mission", no_link)
     _one_error_line(_run("upload", path, "--connect", "udpout:127.0.0.1:9", "--timeout", "1"),
                     2, str(path))
+
+
+def test_library_warnings_do_not_reach_stderr(monkeypatch, tmp_path):
+    """Last resort: a RuntimeWarning deep in a library is filtered by the CLI entry."""
+    import warnings
+
+    import uavplan.cli.check as check_cli
+    from uavplan.errors import ScenarioError
+
+    def warn_then_fail(path):
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+        raise ScenarioError(f"{path}: planted fault")
+
+    monkeypatch.setattr(check_cli, "load_scenario", warn_then_fail)
+    mission = Path(__file__).resolve().parents[1] / "missions" / "irchel-park.plan"
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        result = _run("check", mission, tmp_path / "s.json")
+    line = _one_error_line(result, 2, "planted fault")
+    assert "RuntimeWarning" not in result.stderr and "overflow" not in line
