@@ -36,7 +36,7 @@ def check_command(mission, scenario, track_margin_m):
     \b
     Examples:
       uavplan check missions/irchel-park.plan missions/irchel-park.json
-      uavplan check survey.waypoints missions/irchel-park.json --track-margin 0.5
+      uavplan check missions/irchel-park.waypoints missions/irchel-park.json --track-margin 0.5
     """
     loaded = read_mission(mission)
     margin = track_margin(loaded.firmware, track_margin_m)

@@ -1,0 +1,134 @@
+"""End to end on the real autopilots in ../shared: ArduPilot Copter SITL and PX4 SITL (SIH).
+
+plan -> export -> ``uavplan upload`` (pymavlink and MAVSDK) -> verified -> ``uavplan
+download`` gives the same mission back; then the mission is armed and flown in AUTO,
+its telemetry recorded, and ``uavplan check-flight`` judges the flown track. Every
+simulator runs in its own temp dir and instance and is stopped by its PID.
+Select with ``-m sitl``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import sitl
+from upload_support import uavplan
+
+from uavplan.flightlog import read_track
+from uavplan.link.storage import differences
+from uavplan.link.upload import download_mission
+from uavplan.link.url import parse_url
+from uavplan.mission.formats import read_mission
+from uavplan.mission.item import (
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+)
+from uavplan.mission.safety import flown_route
+from uavplan.scenario import load_scenario
+from uavplan.track_check import check_track
+
+pytestmark = [
+    pytest.mark.sitl,
+    pytest.mark.skipif(not sitl.available(), reason="SITL builds not in ../shared"),
+]
+ROOT = Path(__file__).resolve().parent.parent
+IRCHEL = ROOT / "missions" / "irchel-park.json"
+PLANAR = ROOT / "missions" / "irchel-park-planar.json"
+
+
+def _plan(tmp_path: Path, scenario: Path, name: str, *options: str) -> Path:
+    out = tmp_path / name
+    run = uavplan("plan", str(scenario), "--seed", "1", "-q", "-o", str(out), *options)
+    assert run.code == 0, run.stderr
+    return out
+
+
+def _home(mission_file: Path) -> tuple[float, float, float]:
+    home = read_mission(mission_file).home
+    return home.lat, home.lon, home.alt
+
+
+def _upload(path: Path, url: str, *options: str) -> str:
+    run = uavplan("upload", str(path), "--connect", url, "--timeout", "30", *options)
+    assert run.code == 0, run.stderr
+    assert run.stdout.startswith("uploaded and verified"), run.stdout
+    return run.stdout
+
+
+def _vehicle_holds(path: Path, url: str, autopilot: str, fence: bool) -> None:
+    """What ``download`` reads back equals the file, at the vehicle's resolution."""
+    sent = read_mission(path)
+    held = download_mission(parse_url(url), timeout=30)
+    lists = [(MAV_MISSION_TYPE_MISSION, sent.items, held.items)]
+    if fence:
+        lists.append((MAV_MISSION_TYPE_FENCE, sent.fence, held.fence))
+    for mission_type, ours, theirs in lists:
+        assert len(ours) == len(theirs)
+        for a, b in zip(ours, theirs, strict=True):
+            assert differences(a, b, autopilot, mission_type) == [], (a, b)
+
+
+def _consecutive_uploads(tmp_path: Path, vehicle: sitl.Sitl, firmware: str) -> None:
+    """Right after boot: both stacks, both formats, fence on and off; each verified."""
+    plan_file = _plan(tmp_path, IRCHEL, "m.plan", "--geofence", "--firmware", firmware)
+    waypoints = _plan(tmp_path, PLANAR, "m.waypoints", "--firmware", firmware)
+    assert read_mission(plan_file).fence, "the example should export a fence"
+    runs = [(plan_file, "pymavlink", ()), (waypoints, "mavsdk", ()),
+            (plan_file, "mavsdk", ()), (plan_file, "pymavlink", ("--no-fence",)),
+            (waypoints, "pymavlink", ())]
+    for path, via, options in runs:
+        said = _upload(path, vehicle.url, "--via", via, *options)
+        assert f"{firmware} autopilot, via {via}" in said
+        with_fence = path.suffix == ".plan" and not options
+        assert (" fence items" in said) == with_fence
+        _vehicle_holds(path, vehicle.url, firmware, fence=with_fence)
+
+
+def _fly_and_check(tmp_path: Path, vehicle: sitl.Sitl, mission_file: Path,
+                   scenario_file: Path) -> None:
+    """Fly the uploaded mission; every item reached, landed at the goal, and the track
+    (not only the legs) keeps the scenario's clearance, judged by check-flight."""
+    mission = read_mission(mission_file)
+    scenario = load_scenario(scenario_file)
+    flight = sitl.fly_mission(vehicle, tmp_path / "flight.tlog")
+    assert flight.landed, f"no landing within the time limit ({flight.seconds:.0f} s)"
+    # every waypoint reached (ArduPilot reports no LAND as reached: it lands and disarms)
+    waypoints = {k for k, item in enumerate(mission.items)
+                 if item.command in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT)}
+    assert waypoints <= flight.reached, f"items not reached: {waypoints - flight.reached}"
+
+    run = uavplan("check-flight", str(flight.tlog), str(scenario_file),
+                  "--mission", str(mission_file))
+    assert run.code == 0, run.stdout + run.stderr
+    report = check_track(read_track(flight.tlog), scenario,
+                         route=flown_route(mission, scenario).points)
+    assert report.safe and report.nearest.clearance >= scenario.clearance
+    assert report.length > 0.9 * flown_route(mission, scenario).length
+    landed_at = report.points[-1]
+    assert abs(landed_at[0] - scenario.goal[0]) < 3 and abs(landed_at[1] - scenario.goal[1]) < 3
+
+
+def test_ardupilot_uploads_verify_from_boot_then_a_3d_plan_flies_clear(tmp_path):
+    mission_file = _plan(tmp_path, IRCHEL, "irchel.plan", "--geofence")
+    with sitl.start_ardupilot(tmp_path, _home(mission_file)) as vehicle:
+        _consecutive_uploads(tmp_path, vehicle, "ardupilot")
+        _upload(mission_file, vehicle.url)
+        _fly_and_check(tmp_path, vehicle, mission_file, IRCHEL)
+
+
+def test_ardupilot_flies_a_planar_waypoints_file_uploaded_by_mavsdk(tmp_path):
+    mission_file = _plan(tmp_path, PLANAR, "planar.waypoints")
+    with sitl.start_ardupilot(tmp_path, _home(mission_file)) as vehicle:
+        _upload(mission_file, vehicle.url, "--via", "mavsdk")
+        _fly_and_check(tmp_path, vehicle, mission_file, PLANAR)
+
+
+def test_px4_uploads_verify_from_boot_then_a_px4_mission_flies_clear(tmp_path):
+    mission_file = _plan(tmp_path, IRCHEL, "irchel-px4.plan", "--firmware", "px4", "--geofence")
+    with sitl.start_px4(tmp_path, _home(mission_file), speed=10) as vehicle:
+        _consecutive_uploads(tmp_path, vehicle, "px4")
+        _upload(mission_file, vehicle.url, "--via", "mavsdk")
+        _fly_and_check(tmp_path, vehicle, mission_file, IRCHEL)
