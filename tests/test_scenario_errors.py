@@ -157,3 +157,13 @@ def test_unknown_output_extension_exits_2(write_scene, tmp_path):
     assert result.exit_code == 2
     assert "out.xyz" in result.stderr
     assert not out.exists()
+
+
+def test_python_callers_huge_integers_are_a_scenario_error_not_overflow():
+    from uavplan import parse_scenario
+    from uavplan.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"start\[0\]: a 401-digit integer is far out"):
+        parse_scenario(_set(["start"], [10**400, 5, 10]))
+    with pytest.raises(ScenarioError, match=r"nfz\[0\]\.radius: a \d+-digit integer"):
+        parse_scenario(_set(["nfz", 0, "radius"], 10**6000))

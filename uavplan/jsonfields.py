@@ -24,8 +24,8 @@ MAX_INTEGER_DIGITS = 20  # 2**64 has 20 digits; no field holds a larger integer
 class HugeInteger:
     """A JSON integer too long for any field: only its digit count is kept."""
 
-    def __init__(self, text: str):
-        self.digits = len(text.lstrip("-"))
+    def __init__(self, text: str = "", digits: int | None = None):
+        self.digits = len(text.lstrip("-")) if digits is None else digits
 
     def __repr__(self) -> str:
         return f"a {self.digits}-digit integer"
@@ -97,6 +97,10 @@ class FieldReader:
         """A JSON number as float; ``null`` is NaN when ``nullable``."""
         if value is None and nullable:
             return math.nan
+        if isinstance(value, int) and abs(value) >= 10**MAX_INTEGER_DIGITS:
+            # a Python caller's int: float() would overflow, str() may hit the digit limit
+            value = HugeInteger(digits=len(str(abs(value))) if value.bit_length() < 14_000
+                                else int(value.bit_length() * 0.30103) + 1)
         if isinstance(value, HugeInteger):
             self.fail(where, f"{value!r} is far out of range")
         if isinstance(value, bool) or not isinstance(value, int | float):
