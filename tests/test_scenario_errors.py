@@ -167,3 +167,5 @@ def test_python_callers_huge_integers_are_a_scenario_error_not_overflow():
         parse_scenario(_set(["start"], [10**400, 5, 10]))
     with pytest.raises(ScenarioError, match=r"nfz\[0\]\.radius: a \d+-digit integer"):
         parse_scenario(_set(["nfz", 0, "radius"], 10**6000))
+    with pytest.raises(ScenarioError, match=r"planner\.particles: a \d+-digit integer"):
+        parse_scenario(scene()).with_planner(particles=10**6000)

@@ -45,6 +45,16 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return obj
 
 
+def _huge(value: Any) -> Any:
+    """A Python int beyond MAX_INTEGER_DIGITS as HugeInteger (float() would overflow and
+    str() may hit Python's digit limit); anything else unchanged."""
+    if isinstance(value, int) and not isinstance(value, bool) \
+            and abs(value) >= 10**MAX_INTEGER_DIGITS:
+        bits = value.bit_length()
+        return HugeInteger(digits=len(str(abs(value))) if bits < 14_000 else int(bits * 0.30103))
+    return value
+
+
 def _integer(text: str) -> int | HugeInteger:
     return int(text) if len(text.lstrip("-")) <= MAX_INTEGER_DIGITS else HugeInteger(text)
 
@@ -97,10 +107,7 @@ class FieldReader:
         """A JSON number as float; ``null`` is NaN when ``nullable``."""
         if value is None and nullable:
             return math.nan
-        if isinstance(value, int) and abs(value) >= 10**MAX_INTEGER_DIGITS:
-            # a Python caller's int: float() would overflow, str() may hit the digit limit
-            value = HugeInteger(digits=len(str(abs(value))) if value.bit_length() < 14_000
-                                else int(value.bit_length() * 0.30103) + 1)
+        value = _huge(value)
         if isinstance(value, HugeInteger):
             self.fail(where, f"{value!r} is far out of range")
         if isinstance(value, bool) or not isinstance(value, int | float):
@@ -112,6 +119,7 @@ class FieldReader:
     def integer(self, value: Any, where: str, low: int | None = None,
                 high: int | None = None) -> int:
         """A JSON integer, within [``low``, ``high``] when they are given."""
+        value = _huge(value)
         if isinstance(value, HugeInteger):
             self.fail(where, f"{value!r} is far out of range")
         if isinstance(value, bool) or not isinstance(value, int):
