@@ -217,3 +217,20 @@ def test_library_warnings_do_not_reach_stderr(monkeypatch, tmp_path):
         result = _run("check", mission, tmp_path / "s.json")
     line = _one_error_line(result, 2, "planted fault")
     assert "RuntimeWarning" not in result.stderr and "overflow" not in line
+
+
+def test_download_refuses_to_write_what_no_reader_would_accept(monkeypatch, tmp_path):
+    """A vehicle sending a NaN altitude gets one line, not a ValueError from json."""
+    import math
+
+    import uavplan.cli.download as download_cli
+    from uavplan.mission.item import MissionItem
+    from uavplan.mission.model import Home, Mission
+
+    item = MissionItem(seq=0, frame=6, command=16, x=473977000, y=85456000, z=math.nan)
+    vehicle = Mission(items=[item], home=Home(47.3977, 8.5456, 488.0))
+    monkeypatch.setattr(download_cli, "download_mission", lambda *a, **k: vehicle)
+    for name in ("got.plan", "got.waypoints"):
+        result = _run("download", "--connect", "udpout:127.0.0.1:9", "-o", tmp_path / name)
+        _one_error_line(result, 2, "not written: mission item 0: altitude must be a finite")
+    assert list(tmp_path.iterdir()) == []

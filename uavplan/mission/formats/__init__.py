@@ -9,7 +9,7 @@ from ...fileio import read_input, write_atomic
 from ...scenario import Scenario
 from ..model import Mission
 from . import geojson, qgc_plan, wpl
-from .common import MissionFileError
+from .common import MissionFileError, mission_fault
 
 READABLE_SUFFIXES = (".plan", ".waypoints")
 WRITABLE_SUFFIXES = (".plan", ".waypoints", ".geojson")
@@ -38,6 +38,9 @@ def dumps(mission: Mission, suffix: str, scenario: Scenario | None = None) -> st
 def write_mission(path: str | Path, mission: Mission, scenario: Scenario | None = None) -> None:
     """Write ``mission`` to ``path`` atomically, in the format its extension names."""
     path = Path(path)
+    fault = mission_fault(mission)
+    if fault:
+        raise MissionFileError(f"{path}: not written: {fault}")
     try:
         text = dumps(mission, path.suffix, scenario)
     except MissionFileError as err:

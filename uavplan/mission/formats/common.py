@@ -101,3 +101,26 @@ def vehicle_name(vehicle_type: int) -> str:
         return "multirotor"
     names = {value: name for name, value in VEHICLE_TYPES.items()}
     return names.get(vehicle_type, "vtol" if 19 <= vehicle_type <= 25 else "generic")
+
+
+def mission_fault(mission) -> str | None:
+    """Why ``mission`` (a :class:`~uavplan.mission.model.Mission`) cannot be written as a
+    file the readers accept: the same ranges, checked on the model (a vehicle may send
+    a NaN altitude, which no file should carry)."""
+    if mission.home is not None:
+        fault = home_fault(mission.home.lat, mission.home.lon, mission.home.alt)
+        if fault:
+            return f"home: {fault}"
+    for name, items in (("mission", mission.items), ("fence", mission.fence),
+                        ("rally", mission.rally)):
+        if len(items) > MAX_ITEMS:
+            return f"{name}: {len(items)} items, more than the {MAX_ITEMS} a file may hold"
+        for item in items:
+            where = f"{name} item {item.seq}"
+            if not (0 <= item.command <= MAX_COMMAND and 0 <= item.frame <= MAX_FRAME):
+                return f"{where}: command {item.command} / frame {item.frame} out of range"
+            fault = (position_fault(item.lat, item.lon) or altitude_fault(item.z, item.frame)
+                     or next(filter(None, map(param_fault, item.params)), None))
+            if fault:
+                return f"{where}: {fault}"
+    return None
