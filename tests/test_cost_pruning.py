@@ -47,3 +47,23 @@ def test_a_segment_grazing_a_zone_is_found():
                      bounds_min=np.full(3, -500.0), bounds_max=np.full(3, 500.0), scale=1.0)
     path = np.array([[[-200.0, 0.0, 0.0], [0.0, 0.0, 0.0], [200.0, 0.0, 0.0]]])
     assert cost(path) == pytest.approx([400.0 + 2 * 0.05])
+
+
+@pytest.mark.parametrize("planar", [False, True])
+def test_pruned_cost_is_exact_for_a_dense_cluster(planar):
+    """2,000 zones packed into a 30 m cube (or a plane): cells list many zones, segments
+    of every length use every grid level."""
+    rng = np.random.default_rng(7)
+    top = 0.0 if planar else 100.0
+    centers = rng.uniform([480, 480, 0], [510, 510, 30], (2000, 3))
+    if planar:
+        centers[:, 2] = rng.uniform(-1, 1, 2000)
+    cost = SwarmCost(centers=centers, radii=rng.uniform(0.05, 1.5, 2000),
+                     bounds_min=np.zeros(3), bounds_max=np.array([1000.0, 1000.0, top]),
+                     scale=3.0)
+    assert len(cost._grids) >= 3
+    steps = rng.normal(0, 1.0, (30, 80, 3)) * rng.choice([0.3, 1, 4, 30], (30, 80, 1))
+    paths = np.cumsum(steps, axis=1) + [470.0, 470.0, 0.0]
+    if planar:
+        paths[..., 2] = 0.0
+    assert np.allclose(cost(paths), _brute_force(cost, paths), rtol=1e-12, atol=1e-9)

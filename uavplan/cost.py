@@ -21,9 +21,10 @@ its own length: a violating path never beats a clear one. Scaling by L0 / M keep
 the penalty in metres and independent of M. The bounds term counts samples.
 
 Evaluation is exact but pruned: a zone can only touch a segment whose midpoint
-is within R_i + half the segment's length of its centre. That test runs for all
-pairs as one matrix product (or, with many zones, against the zones an x-y grid
-lists for the midpoint's cell), and only the surviving pairs get the exact
+is within R_i + half the segment's length of its centre. With few zones that test
+runs for all pairs as one matrix product; with many, a segment gets the zones a
+grid of cubes lists for its midpoint's cell, from the finest of a few grids (cells 4x
+larger each) whose cells cover its length. Only the surviving pairs get the exact
 distance; every other pair has depth 0.
 """
 
@@ -37,8 +38,14 @@ import numpy as np
 PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
 _GRID_ADVANTAGE = 64  # bin zones only if a cell lists at most 1/64 of them on average
-_GRID_MAX_CELLS = 256  # cells along the longer side at most
+_GRID_MAX_CELLS = 256  # cells along the longest side at most
+_GRID_MAX_TOTAL = 4_000_000  # cells in all at most
 _PAIR_CHUNK = 1 << 20  # segment-zone pairs per block of the exact distances
+# Relative bound on the rounding of the six-term pruning product, per squared term
+# (|m|^2 + h^2 + |c|^2 + R^2 bound the sum of the terms' magnitudes twice over).
+_ROUNDING = 32 * float(np.finfo(float).eps)
+_GRID_GROWTH = 2.0  # each coarser zone grid has cells this many times larger
+_GRID_APRON = 0.25  # of the extent: zone grids reach this far beyond the bounds
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,38 +99,44 @@ class SwarmCost:
     def _candidates(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment, zone) pairs that may touch, for midpoints (3, N) and half-lengths (N,).
 
-        A segment whose midpoint lies in a cell of :attr:`_grid` and whose half
-        length is at most the grid's reach gets that cell's zones; every other
-        segment is tested against all zones by :meth:`_reaching`.
+        NaN midpoints (the steps between two paths) have no pairs. A segment goes to
+        the finest grid of :attr:`_grids` whose cell lists cover its half length
+        and midpoint; a segment no grid covers is tested against all zones by
+        :meth:`_reaching`. Each segment is judged by exactly one of them.
         """
-        grid = self._grid
-        if grid is None:
-            return self._reaching(mid, half)
-        cell, fits = grid.locate(mid, half)
-        listed = np.flatnonzero(fits)
-        zones = grid.zones[cell[listed]]  # (N', W), -1 pads
-        used = zones >= 0
-        segment = np.broadcast_to(listed[:, None], zones.shape)[used]
-        rest = np.flatnonzero(~fits)
-        if len(rest) == 0:
-            return segment, zones[used]
-        rest_segment, rest_zone = self._reaching(mid[:, rest], half[rest])
-        segment = np.concatenate([segment, rest[rest_segment]])
-        return segment, np.concatenate([zones[used], rest_zone])
+        if not self._grids:
+            return self._reaching(mid, half)  # NaN midpoints fail its test
+        remaining = np.flatnonzero(~np.isnan(mid[0]))
+        segments, zones = [], []
+        for grid in self._grids:
+            cell, fits = grid.locate(mid[:, remaining], half[remaining])
+            which, zone = grid.listed(cell[fits])
+            segments.append(remaining[fits][which])
+            zones.append(zone)
+            remaining = remaining[~fits]
+            if len(remaining) == 0:
+                break
+        if len(remaining):
+            rest_segment, rest_zone = self._reaching(mid[:, remaining], half[remaining])
+            segments.append(remaining[rest_segment])
+            zones.append(rest_zone)
+        if len(segments) == 1:
+            return segments[0], zones[0]
+        return np.concatenate(segments), np.concatenate(zones)
 
     def _reaching(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment, zone) pairs whose midpoint is within R_i + half-length, by one product."""
         half = half + _PRUNE_SLACK
-        mid = mid - self._reference[:, None]  # the product's rounding scales with |m|^2, |c|^2
-        # [-2c, |c|^2 - R^2, 1, -2R] . [m, 1, |m|^2 - h^2, h] = |m - c|^2 - (R + h)^2
+        # [-2c, |c|^2 - R^2, 1, -2R] . [m, 1, |m|^2 - h^2, h] = |m - c|^2 - (R + h)^2, with m
+        # and c relative to the bounds' centre: the rounding scales with |m|^2 and |c|^2.
+        # Each row is lowered by a bound on that rounding, so no touching pair is dropped.
         rows = np.empty((6, mid.shape[1]))
-        rows[:3] = mid
+        np.subtract(mid, self._reference[:, None], out=rows[:3])
         rows[3] = 1.0
-        rows[4] = np.einsum("kn,kn->n", mid, mid) - half * half
+        square = np.einsum("kn,kn->n", rows[:3], rows[:3])
+        h2 = half * half
+        rows[4] = square * (1.0 - _ROUNDING) - h2 * (1.0 + _ROUNDING)
         rows[5] = half
-        # Rounding of the six-term product is far below this bound: keep every pair it may hide.
-        mid_size = float(np.nanmax(rows[4] + 2 * half * half, initial=0.0))
-        rows[4] -= 64 * np.finfo(float).eps * (mid_size + self._zone_size + float(half.max()) ** 2)
         zone, segment = np.divmod(np.flatnonzero(self._zone_rows @ rows < 0.0), mid.shape[1])
         return segment, zone
 
@@ -138,89 +151,125 @@ class SwarmCost:
         return 0.5 * (np.asarray(self.bounds_min, float) + np.asarray(self.bounds_max, float))
 
     @cached_property
-    def _zone_size(self) -> float:
-        """Largest |c|^2 + R^2 (m^2) of the zones relative to :attr:`_reference`."""
-        centers = self.centers - self._reference
-        return float(np.max(np.einsum("ij,ij->i", centers, centers) + self.radii**2, initial=0.0))
-
-    @cached_property
     def _zone_rows(self) -> np.ndarray:
         """(n, 6) zone factors of the pruning product in :meth:`_reaching`."""
         centers = self.centers - self._reference
         rows = np.empty((len(self.radii), 6))
         rows[:, :3] = -2.0 * centers
-        rows[:, 3] = np.einsum("ij,ij->i", centers, centers) - self.radii**2
+        square = np.einsum("ij,ij->i", centers, centers)
+        rows[:, 3] = square * (1.0 - _ROUNDING) - self.radii**2 * (1.0 + _ROUNDING)
         rows[:, 4] = 1.0
         rows[:, 5] = -2.0 * self.radii
         return rows
 
     @cached_property
+    def _grids(self) -> list[ZoneGrid]:
+        """Zone grids over the bounds, finest first, each :data:`_GRID_GROWTH`
+        times coarser (covering longer segments) than the one before; empty when few
+        zones make binning pointless."""
+        grids: list[ZoneGrid] = []
+        grid = ZoneGrid.build(self.centers, self.radii, self.bounds_min, self.bounds_max)
+        while grid is not None:
+            grids.append(grid)
+            grid = ZoneGrid.build(self.centers, self.radii, self.bounds_min, self.bounds_max,
+                                  side=grid.cell * _GRID_GROWTH)
+        return grids
+
+    @property
     def _grid(self) -> ZoneGrid | None:
-        """Zones binned on the bounds' ground plane, or None when binning would not prune."""
-        return ZoneGrid.build(self.centers, self.radii, self.bounds_min, self.bounds_max)
+        """The finest grid, or None."""
+        return self._grids[0] if self._grids else None
 
 
 @dataclass(frozen=True, eq=False)
 class ZoneGrid:
-    """Square cells over the bounds' x-y extent listing the zones a short segment may touch.
+    """Cubic cells over the bounds listing the zones a short segment may touch.
 
-    Zone i is listed in a cell when its centre is within R_i + ``reach`` (in x-y)
-    of the cell. A segment of half length h <= ``reach`` whose midpoint m lies in
+    Zone i is listed in a cell when its centre is within R_i + ``reach`` of the
+    cell (a box). A segment of half length h <= ``reach`` whose midpoint m lies in
     the cell can only come within R_i of centre c if |m - c| <= R_i + h, so every
-    zone it may touch is listed: the pruning is exact.
+    zone it may touch is listed: the pruning is exact. A planar scene has one
+    layer of cells.
     """
 
-    origin: np.ndarray  # (2,) m, x-y corner of cell (0, 0)
+    origin: np.ndarray  # (3,) m, corner of cell (0, 0, 0)
     cell: float  # m, side of a cell
-    shape: tuple[int, int]  # cells along x and y
+    shape: tuple[int, int, int]  # cells along x, y and z
     reach: float  # m, longest half segment a cell's list covers
-    zones: np.ndarray  # (cells, W) zone indices per cell, -1 padded
+    starts: np.ndarray  # (cells + 1,) cell k lists members[starts[k]:starts[k + 1]]
+    members: np.ndarray  # zone indices, cell after cell
 
     @classmethod
-    def build(cls, centers, radii, bounds_min, bounds_max) -> ZoneGrid | None:
-        """The grid for these zones, or None when its lists would not be much shorter than n."""
+    def build(cls, centers, radii, bounds_min, bounds_max, side: float | None = None
+              ) -> ZoneGrid | None:
+        """The grid for these zones, or None when its lists would not be much shorter than n.
+
+        It covers the bounds and :data:`_GRID_APRON` of their extent beyond every
+        side (spline samples overshoot the bounds). ``side`` (m) is the cell size; by
+        default half the mean x-y spacing of the zones, with at most
+        :data:`_GRID_MAX_CELLS` cells along any side and :data:`_GRID_MAX_TOTAL` in all.
+        """
         n = len(radii)
-        extent = np.maximum(bounds_max[:2] - bounds_min[:2], 1e-9)
         if n < _GRID_ADVANTAGE:
             return None
-        side = max(0.5 * float(np.sqrt(extent.prod() / n)), float(extent.max()) / _GRID_MAX_CELLS)
-        shape = tuple(int(k) for k in np.ceil(extent / side))
+        extent = np.maximum(np.asarray(bounds_max, float) - bounds_min, 0.0)
+        inner = max(float(extent[0] * extent[1]), 1e-9)  # the zones' x-y area
+        apron = _GRID_APRON * extent
+        extent = extent + 2 * apron
+        if side is None:
+            side = max(0.5 * float(np.sqrt(inner / n)),
+                       float(extent.max()) / _GRID_MAX_CELLS,
+                       float(np.prod(np.maximum(extent, 1e-9))) ** (1 / 3) / _GRID_MAX_TOTAL
+                       ** (1 / 3))
+        elif side > float(extent.max()):
+            return None
+        shape = np.maximum(np.ceil(extent / side), 1).astype(np.intp)
         reach = 0.5 * side
-        origin = bounds_min[:2].astype(float)
+        origin = np.asarray(bounds_min, float) - apron
         # Candidate cells per zone: the cell box around its reach; then the exact cell test.
         span = (radii + reach + _PRUNE_SLACK)[:, None]
-        first = np.clip(np.floor((centers[:, :2] - span - origin) / side), 0, np.array(shape) - 1)
-        last = np.clip(np.floor((centers[:, :2] + span - origin) / side), 0, np.array(shape) - 1)
-        size = (last - first + 1).astype(np.intp)  # (n, 2) cells along x, y
-        zone = np.repeat(np.arange(n), size.prod(axis=1))
-        offset = np.arange(len(zone)) - np.repeat(np.cumsum(size.prod(axis=1)) - size.prod(axis=1),
-                                                  size.prod(axis=1))
-        ix = first[zone, 0].astype(np.intp) + offset // size[zone, 1]
-        iy = first[zone, 1].astype(np.intp) + offset % size[zone, 1]
-        low = origin + side * np.column_stack([ix, iy])
-        gap = np.maximum(low - centers[zone, :2], 0.0)
-        gap += np.maximum(centers[zone, :2] - (low + side), 0.0)
-        near = (gap**2).sum(axis=1) <= span[zone, 0] ** 2
-        cell, zone = ix[near] * shape[1] + iy[near], zone[near]
-        counts = np.bincount(cell, minlength=shape[0] * shape[1])
+        first = np.clip(np.floor((centers - span - origin) / side), 0, shape - 1).astype(np.intp)
+        last = np.clip(np.floor((centers + span - origin) / side), 0, shape - 1).astype(np.intp)
+        size = last - first + 1  # (n, 3) cells along x, y, z
+        total = size.prod(axis=1)
+        zone = np.repeat(np.arange(n), total)
+        offset = np.arange(len(zone)) - np.repeat(np.cumsum(total) - total, total)
+        iz = first[zone, 2] + offset % size[zone, 2]
+        offset //= size[zone, 2]
+        iy = first[zone, 1] + offset % size[zone, 1]
+        ix = first[zone, 0] + offset // size[zone, 1]
+        index = np.column_stack([ix, iy, iz])
+        low = origin + side * index
+        gap = np.maximum(low - centers[zone], 0.0)
+        gap += np.maximum(centers[zone] - (low + side), 0.0)
+        near = np.einsum("ij,ij->i", gap, gap) <= span[zone, 0] ** 2
+        cell = (ix[near] * shape[1] + iy[near]) * shape[2] + iz[near]
+        zone = zone[near]
+        counts = np.bincount(cell, minlength=int(shape.prod()))
         if counts.mean() * _GRID_ADVANTAGE > n:  # exact tests on the lists would cost more
             return None
         order = np.argsort(cell, kind="stable")
-        cell, zone = cell[order], zone[order]
-        rank = np.arange(len(cell)) - (np.cumsum(counts) - counts)[cell]
-        zones = np.full((len(counts), int(counts.max())), -1, dtype=np.intp)
-        zones[cell, rank] = zone
-        return cls(origin, side, shape, reach, zones)
+        starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
+        return cls(origin, side, tuple(int(k) for k in shape), reach, starts,
+                   zone[order].astype(np.intp))
+
+    def listed(self, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every (k, zone) with ``zone`` listed in cell ``cells[k]``, as two flat arrays."""
+        first = self.starts[cells]
+        counts = self.starts[cells + 1] - first
+        which = np.repeat(np.arange(len(cells)), counts)
+        offset = np.arange(len(which)) - np.repeat(np.cumsum(counts) - counts, counts)
+        return which, self.members[first[which] + offset]
 
     def locate(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Flat cell index (N,) of midpoints (3, N), and whether the cell's list covers them."""
-        index = np.floor((mid[:2] - self.origin[:, None]) / self.cell)
+        index = np.floor((mid - self.origin[:, None]) / self.cell)
         fits = half <= self.reach
-        fits &= (index[0] >= 0) & (index[0] < self.shape[0])  # False for NaN midpoints
-        fits &= (index[1] >= 0) & (index[1] < self.shape[1])
+        for axis in range(3):  # False for NaN midpoints too
+            fits &= (index[axis] >= 0) & (index[axis] < self.shape[axis])
         index[:, ~fits] = 0.0
         index = index.astype(np.intp)
-        return index[0] * self.shape[1] + index[1], fits
+        return (index[0] * self.shape[1] + index[1]) * self.shape[2] + index[2], fits
 
 
 def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -198,6 +198,7 @@ def plan(
     k = settings.handles or DEFAULT_HANDLES
     m = settings.samples or default_samples(scenario)
     check_columns(scenario, climb=climb, landing=landing)
+    _keep_temporaries_on_the_heap()
     began = time.perf_counter()
     problem = build_problem(scenario, k, m)
     swarm = optimise(
@@ -236,6 +237,18 @@ def plan(
         wall_time=time.perf_counter() - began,
         curve=curve,
     )
+
+
+def _keep_temporaries_on_the_heap() -> None:
+    """Let the swarm's megabyte temporaries reuse heap memory instead of fresh pages.
+
+    glibc's malloc serves blocks above a threshold (128 KB at start) with mmap, so
+    every cost evaluation's arrays would be new, zero-filled pages (page faults cost
+    up to a third of the run time on 100 zones). Freeing one mmapped block raises the
+    threshold to its size (up to 32 MB); an untouched 16 MB block does that for free.
+    Elsewhere this is a harmless allocation.
+    """
+    np.empty(1 << 21).sum(initial=0.0, where=False)
 
 
 def _final_path(
