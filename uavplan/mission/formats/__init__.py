@@ -8,7 +8,7 @@ from pathlib import Path
 from ...fileio import read_input, write_atomic
 from ...scenario import Scenario
 from ..model import Mission
-from . import geojson, qgc_plan, wpl
+from . import qgc_plan, wpl
 from .common import MissionFileError, mission_fault
 
 READABLE_SUFFIXES = (".plan", ".waypoints")
@@ -29,6 +29,8 @@ def dumps(mission: Mission, suffix: str, scenario: Scenario | None = None) -> st
     if suffix == ".waypoints":
         return wpl.dumps(mission)
     if suffix == ".geojson":
+        from . import geojson  # the flown-route check and pymap3d: not for upload/download
+
         if scenario is None:
             raise MissionFileError(".geojson draws the scenario's NFZ: it needs a scenario")
         return geojson.dumps(mission, scenario)
