@@ -9,6 +9,7 @@ from scenes import random_scene
 
 from uavplan import parse_scenario, plan, planner
 from uavplan.cost import segment_squared_distances
+from uavplan.errors import InputError
 from uavplan.flyable import ROUNDING_MARGIN
 from uavplan.planner import DEFAULT_HANDLES, OUTPUT_SPACING, PLANNING_MARGIN, default_samples
 from uavplan.pso import SwarmResult
@@ -166,3 +167,18 @@ def test_a_zone_the_cost_inflates_into_the_plane_is_not_pruned():
     assert len(centers) == 1 and radii[0] == pytest.approx(5 + 1 + PLANNING_MARGIN)
     result = plan(s)
     assert result.feasible and _clearances(result) >= 1.0 + ROUNDING_MARGIN
+
+
+def test_work_no_grid_can_bin_is_refused_at_once(monkeypatch):
+    """3,000 zones of 150 m over a 100 m scene: no cell lists fewer than all of them, so
+    2,000 particles x 2,000 iterations would test 3e11 segment-zone pairs."""
+    rng = np.random.default_rng(0)
+    centers = np.column_stack([rng.uniform(0, 100, (3000, 2)), rng.uniform(165, 195, 3000)])
+    s = parse_scenario(scene(start=[5, 5, 5], goal=[95, 90, 5],
+                             nfz=[{"center": c.tolist(), "radius": 150.0} for c in centers]))
+    monkeypatch.setattr(planner, "optimise", _fixed_swarm([50.0] * 9))
+    with pytest.raises(InputError, match=r"3000 NFZ are too large or too close together to"
+                                         r" sort into cells: .* more than the 6e\+09") as caught:
+        plan(s, particles=2000, iterations=2000)
+    assert caught.value.exit_code == 2
+    assert plan(s, particles=20, iterations=10).handles.shape == (3, 3)  # small work: planned

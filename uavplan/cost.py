@@ -40,10 +40,12 @@ _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a t
 _GRID_ADVANTAGE = 64  # bin zones only if a cell lists at most 1/64 of them on average
 _GRID_MAX_CELLS = 256  # cells along the longest side at most
 _GRID_MAX_TOTAL = 4_000_000  # cells in all at most
+_GRID_MAX_ENTRIES = 4_000_000  # (cell, zone) candidates a grid build may test
 _PAIR_CHUNK = 1 << 20  # segment-zone pairs per block of the exact distances
 # Relative bound on the rounding of the six-term pruning product, per squared term
 # (|m|^2 + h^2 + |c|^2 + R^2 bound the sum of the terms' magnitudes twice over).
 _ROUNDING = 32 * float(np.finfo(float).eps)
+_EXACT_COST = 16.0  # an exact segment distance costs about this many pruning-product pairs
 _GRID_GROWTH = 2.0  # each coarser zone grid has cells this many times larger
 _GRID_APRON = 0.25  # of the extent: zone grids reach this far beyond the bounds
 
@@ -175,6 +177,17 @@ class SwarmCost:
                                   side=grid.cell * _GRID_GROWTH)
         return grids
 
+    def tests_per_segment(self, half: float) -> float:
+        """About how many zone tests a path segment of half length ``half`` (m) costs, in
+        units of one pruning-product pair (an exact distance counts :data:`_EXACT_COST`):
+        the zones the finest grid covering it lists per cell of the bounds (every list
+        falls in them), else all zones."""
+        for grid in self._grids:
+            if half <= grid.reach:  # the mean list of a cell in the bounds
+                return _EXACT_COST * len(grid.members) / grid.cells_in(self.bounds_min,
+                                                                       self.bounds_max)
+        return float(len(self.radii))
+
     @property
     def _grid(self) -> ZoneGrid | None:
         """The finest grid, or None."""
@@ -216,22 +229,27 @@ class ZoneGrid:
         inner = max(float(extent[0] * extent[1]), 1e-9)  # the zones' x-y area
         apron = _GRID_APRON * extent
         extent = extent + 2 * apron
-        if side is None:
-            side = max(0.5 * float(np.sqrt(inner / n)),
+        if side is None:  # half the zones' spacing or radius, within the cell limits
+            side = max(0.5 * float(np.sqrt(inner / n)), 0.5 * float(np.median(radii)),
                        float(extent.max()) / _GRID_MAX_CELLS,
                        float(np.prod(np.maximum(extent, 1e-9))) ** (1 / 3) / _GRID_MAX_TOTAL
                        ** (1 / 3))
-        elif side > float(extent.max()):
-            return None
-        shape = np.maximum(np.ceil(extent / side), 1).astype(np.intp)
-        reach = 0.5 * side
         origin = np.asarray(bounds_min, float) - apron
-        # Candidate cells per zone: the cell box around its reach; then the exact cell test.
-        span = (radii + reach + _PRUNE_SLACK)[:, None]
-        first = np.clip(np.floor((centers - span - origin) / side), 0, shape - 1).astype(np.intp)
-        last = np.clip(np.floor((centers + span - origin) / side), 0, shape - 1).astype(np.intp)
-        size = last - first + 1  # (n, 3) cells along x, y, z
-        total = size.prod(axis=1)
+        while True:  # coarser cells until the lists fit in _GRID_MAX_ENTRIES
+            if side > float(extent.max()):
+                return None
+            shape = np.maximum(np.ceil(extent / side), 1).astype(np.intp)
+            reach = 0.5 * side
+            # Candidate cells per zone: the cell box around its reach; then the exact test.
+            span = (radii + reach + _PRUNE_SLACK)[:, None]
+            first = np.clip(np.floor((centers - span - origin) / side), 0, shape - 1)
+            last = np.clip(np.floor((centers + span - origin) / side), 0, shape - 1)
+            size = (last - first + 1).astype(np.intp)  # (n, 3) cells along x, y, z
+            total = size.prod(axis=1)
+            if total.sum() <= _GRID_MAX_ENTRIES:
+                break
+            side *= _GRID_GROWTH
+        first = first.astype(np.intp)
         zone = np.repeat(np.arange(n), total)
         offset = np.arange(len(zone)) - np.repeat(np.cumsum(total) - total, total)
         iz = first[zone, 2] + offset % size[zone, 2]
@@ -252,6 +270,13 @@ class ZoneGrid:
         starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
         return cls(origin, side, tuple(int(k) for k in shape), reach, starts,
                    zone[order].astype(np.intp))
+
+    def cells_in(self, low: np.ndarray, high: np.ndarray) -> int:
+        """How many cells overlap the box ``low``..``high`` (m)."""
+        first = np.floor((np.asarray(low, float) - self.origin) / self.cell)
+        last = np.floor((np.asarray(high, float) - self.origin) / self.cell)
+        return int(np.prod(np.clip(last, 0, np.array(self.shape) - 1)
+                           - np.clip(first, 0, np.array(self.shape) - 1) + 1))
 
     def listed(self, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Every (k, zone) with ``zone`` listed in cell ``cells[k]``, as two flat arrays."""

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths
+from .errors import InputError
 from .flyable import check_columns, polyline_clearance, required_clearance
 from .pso import VARIANTS, Progress, optimise
 from .scenario import Scenario
@@ -35,6 +36,7 @@ OUTPUT_SPACING = 0.5  # m between output samples, along the path (at most MAX_OU
 MAX_OUTPUT_SAMPLES = 5000
 PLANNING_MARGIN = 0.1  # m added to every zone in the swarm's cost: slack for straight legs
 CURVES = ("smoothed", "interpolating", "polyline")  # final-path candidates, in order of choice
+MAX_ZONE_TESTS = 6e9  # segment-zone tests per plan (pruning-product pairs), ~10 s of one core
 _BOUNDS_SLACK = 1e-6  # m, as the exporter's reduction (mission/reduce.py) judges the bounds
 
 
@@ -201,6 +203,7 @@ def plan(
     _keep_temporaries_on_the_heap()
     began = time.perf_counter()
     problem = build_problem(scenario, k, m)
+    _check_work(scenario, problem, settings.particles, settings.iterations)
     swarm = optimise(
         problem,
         problem.lower,
@@ -237,6 +240,29 @@ def plan(
         wall_time=time.perf_counter() - began,
         curve=curve,
     )
+
+
+def _check_work(scenario: Scenario, problem: PathProblem, particles: int, iterations: int
+                ) -> None:
+    """Refuse at once (exit 2) a plan whose zone tests would take minutes.
+
+    Zones far larger than their spacing defeat the zone grids: then every path segment
+    is tested against every zone. The limit, :data:`MAX_ZONE_TESTS`, is about 10 s of
+    one core.
+    """
+    straight = float(np.linalg.norm(scenario.goal - scenario.start))
+    per_segment = problem.cost.tests_per_segment(straight / problem.sample_count)  # 2 x L0/M
+    segments = particles * problem.sample_count * (iterations + 1)
+    tests = segments * per_segment
+    if tests > MAX_ZONE_TESTS:
+        raise InputError(
+            f"{scenario.source}: {scenario.nfz_count} NFZ are too large or too close together"
+            f" to sort into cells: each of the {segments:,} path segments the swarm evaluates"
+            f" ({particles} particles x {problem.sample_count} samples x {iterations + 1}"
+            f" evaluations) would cost about {per_segment:,.0f} zone tests, {tests:.1e} in all,"
+            f" more than the {MAX_ZONE_TESTS:.0e} (about 10 s) the planner accepts; use fewer"
+            " or smaller zones, or fewer --particles, --iterations or --samples"
+        )
 
 
 def _keep_temporaries_on_the_heap() -> None:
