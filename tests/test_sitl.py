@@ -9,22 +9,24 @@ Select with ``-m sitl``.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 import sitl
-from upload_support import uavplan
+from upload_support import rally_points, uavplan
 
 from uavplan.flightlog import read_track
 from uavplan.link.storage import differences
 from uavplan.link.upload import download_mission
 from uavplan.link.url import parse_url
-from uavplan.mission.formats import read_mission
+from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.item import (
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_RALLY,
 )
 from uavplan.mission.safety import flown_route
 from uavplan.scenario import load_scenario
@@ -62,7 +64,8 @@ def _vehicle_holds(path: Path, url: str, autopilot: str, fence: bool) -> None:
     """What ``download`` reads back equals the file, at the vehicle's resolution."""
     sent = read_mission(path)
     held = download_mission(parse_url(url), timeout=30)
-    lists = [(MAV_MISSION_TYPE_MISSION, sent.items, held.items)]
+    lists = [(MAV_MISSION_TYPE_MISSION, sent.items, held.items),
+             (MAV_MISSION_TYPE_RALLY, sent.rally, held.rally)]
     if fence:
         lists.append((MAV_MISSION_TYPE_FENCE, sent.fence, held.fence))
     for mission_type, ours, theirs in lists:
@@ -76,14 +79,17 @@ def _consecutive_uploads(tmp_path: Path, vehicle: sitl.Sitl, firmware: str) -> N
     plan_file = _plan(tmp_path, IRCHEL, "m.plan", "--geofence", "--firmware", firmware)
     waypoints = _plan(tmp_path, PLANAR, "m.waypoints", "--firmware", firmware)
     assert read_mission(plan_file).fence, "the example should export a fence"
+    rally_file = tmp_path / "rally.plan"  # the same .plan with two rally points
+    write_mission(rally_file, replace(read_mission(plan_file), rally=rally_points(2)))
     runs = [(plan_file, "pymavlink", ()), (waypoints, "mavsdk", ()),
-            (plan_file, "mavsdk", ()), (plan_file, "pymavlink", ("--no-fence",)),
-            (waypoints, "pymavlink", ())]
+            (rally_file, "mavsdk", ()), (plan_file, "pymavlink", ("--no-fence",)),
+            (rally_file, "pymavlink", ())]
     for path, via, options in runs:
         said = _upload(path, vehicle.url, "--via", via, *options)
         assert f"{firmware} autopilot, via {via}" in said
         with_fence = path.suffix == ".plan" and not options
-        assert (" fence items" in said) == with_fence
+        assert (" 0 fence" not in said and " fence" in said) == with_fence
+        assert (", 2 rally" in said) == (path == rally_file)
         _vehicle_holds(path, vehicle.url, firmware, fence=with_fence)
 
 

@@ -30,6 +30,6 @@ def test_lossy_link_still_delivers_the_exact_mission(via, loss):
             report = upload_mission(planned, parse_url(relay.url), via=via, timeout=40)
         except UavplanError as err:  # a failure must say so; it must never be silent
             pytest.fail(f"upload over {loss:.0%} loss failed: {err}")
-        assert report.verified == {"mission": 6}
+        assert report.verified == {"mission": 6, "fence": 0, "rally": 0}
         assert same_items(planned.items, vehicle.latest(MAV_MISSION_TYPE_MISSION))
         assert relay.stats.dropped["up"] and relay.stats.dropped["down"]

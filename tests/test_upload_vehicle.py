@@ -68,7 +68,7 @@ def waypoints_file(tmp_path):
 def test_plan_with_geofence_arrives_intact(vehicle, plan_file, via):
     run = uavplan("upload", str(plan_file), "--connect", vehicle.url, "--via", via)
     assert run.code == 0, run.stderr
-    assert "uploaded and verified 12 mission, 3 fence items" in run.stdout
+    assert "uploaded and verified 12 mission, 3 fence, 0 rally items" in run.stdout
     sent = read_mission(plan_file)
     result, items = vehicle.received(MAV_MISSION_TYPE_MISSION)
     assert result == "SUCCESS" and same_items(sent.items, items)
@@ -89,7 +89,7 @@ def test_waypoints_file_arrives_intact(vehicle, waypoints_file, via):
 
 def test_no_fence_leaves_the_fence_alone(vehicle, plan_file):
     report = upload_mission(read_mission(plan_file), parse_url(vehicle.url), fence=False)
-    assert report.verified == {"mission": 12}
+    assert report.verified == {"mission": 12, "rally": 0}
     assert vehicle.received(MAV_MISSION_TYPE_MISSION)[0] == "SUCCESS"
     with pytest.raises(TimeoutError):
         vehicle.received(MAV_MISSION_TYPE_FENCE, timeout=0.3)

@@ -177,7 +177,9 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
                 err=True,
             )
         if vehicle_url is not None:
-            upload_and_report(exported.mission, vehicle_url, quiet=quiet)
+            whole_plan = suffix == ".plan"  # .waypoints hold no fence or rally
+            upload_and_report(exported.mission, vehicle_url, quiet=quiet, fence=whole_plan,
+                              rally=whole_plan)
 
 
 def _margin_note(scenario, margin: float) -> str:

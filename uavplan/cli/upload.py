@@ -58,7 +58,10 @@ def upload_command(mission_file, connect, baud, via, timeout, signing_key, autop
     """Upload MISSION (.plan or .waypoints) to a vehicle and verify it by reading it back.
 
     Success (exit 0) is reported only after every uploaded list (mission, fence,
-    rally) was downloaded again and equals the file item by item.
+    rally) was downloaded again and equals the file item by item. A .plan
+    replaces all three lists on the vehicle (an empty fence or rally list clears
+    the vehicle's); a .waypoints file, which holds a mission only, leaves the
+    vehicle's fence and rally points alone.
 
     \b
     Exit codes: 0 uploaded and verified, 2 unreadable file or malformed URL,
@@ -74,7 +77,9 @@ def upload_command(mission_file, connect, baud, via, timeout, signing_key, autop
     url = parse_url(connect, baud)
     key = signing_key_from(signing_key)
     mission = read_mission(mission_file)
-    upload_and_report(mission, url, via=via, timeout=timeout, fence=not no_fence,
+    whole_plan = mission_file.suffix.lower() == ".plan"  # .waypoints hold no fence or rally
+    upload_and_report(mission, url, via=via, timeout=timeout, fence=whole_plan and not no_fence,
+                      rally=whole_plan,
                       signing_key=key, autopilot=autopilot, attempts=attempts,
                       item_copies=item_copies, quiet=quiet)
 

@@ -24,7 +24,7 @@ from mavsdk import (
     MavsdkError,
     log_subscribe,
 )
-from mavsdk.plugins.mavlink_direct import MavlinkDirect
+from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
 from mavsdk.plugins.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
 
@@ -37,10 +37,11 @@ from ..mission.item import (
 )
 from .connection import VEHICLE_WAIT
 from .deadline import Deadline
-from .protocol import KIND, Progress
+from .protocol import KIND, MAX_RETRIES, STEP_TIMEOUT, Progress, result_name
 from .url import LinkUrl
 
 MAV_STATE_BOOT = 1
+MAV_MISSION_ACCEPTED = 0
 MAV_AUTOPILOT_INVALID = 8
 # Results that mean the link, not the vehicle's judgement, failed.
 LINK_FAILURES = {
@@ -71,14 +72,16 @@ class MavsdkMissions:
                 raise LinkTimeoutError(
                     f"no vehicle: no autopilot heartbeat on {url} within {wait:.3g} s"
                 )
-            self._wait_booted(system, end - time.monotonic(), wait)
+            self._direct = MavlinkDirect(system)
+            self._wait_booted(end - time.monotonic(), wait)
             self.autopilot = AUTOPILOT_NAMES.get(system.autopilot_type(), "generic")
+            self._target = (system.get_system_id(), 1)  # the autopilot component
             self._raw = MissionRaw(system)
         except BaseException:
             self._mavsdk.destroy()
             raise
 
-    def _wait_booted(self, system: Any, left: float, wait: float) -> None:
+    def _wait_booted(self, left: float, wait: float) -> None:
         """Wait until the autopilot's HEARTBEAT leaves ``MAV_STATE_BOOT`` (see
         :meth:`uavplan.link.connection.MavlinkLink.wait_vehicle` for why)."""
         booted = threading.Event()
@@ -90,8 +93,7 @@ class MavsdkMissions:
             ):
                 booted.set()
 
-        direct = MavlinkDirect(system)
-        subscription = direct.subscribe_message("HEARTBEAT", heartbeat)
+        subscription = self._direct.subscribe_message("HEARTBEAT", heartbeat)
         try:
             if not booted.wait(max(left, 0.0)):
                 raise LinkTimeoutError(
@@ -99,7 +101,42 @@ class MavsdkMissions:
                     " (HEARTBEAT system_status MAV_STATE_BOOT)"
                 )
         finally:
-            direct.unsubscribe_message(subscription)
+            self._direct.unsubscribe_message(subscription)
+
+    def clear(self, mission_type: int) -> None:
+        """Empty the vehicle's list with ``MISSION_CLEAR_ALL`` (MAVSDK refuses to upload an
+        empty fence or rally list: NO_MISSION_AVAILABLE), sent through MavlinkDirect."""
+        kind = KIND[mission_type]
+        acked: list[int] = []
+        answered = threading.Event()
+
+        def ack(message: Any, _user_data: Any) -> None:
+            fields = json.loads(message.fields_json)
+            if fields.get("mission_type", 0) == mission_type:
+                acked.append(int(fields.get("type", -1)))
+                answered.set()
+
+        request = MavlinkMessage(
+            message_name="MISSION_CLEAR_ALL", system_id=0, component_id=0,
+            target_system_id=self._target[0], target_component_id=self._target[1],
+            fields_json=json.dumps({"target_system": self._target[0],
+                                    "target_component": self._target[1],
+                                    "mission_type": mission_type}),
+        )
+        subscription = self._direct.subscribe_message("MISSION_ACK", ack)
+        try:
+            for _attempt in range(MAX_RETRIES + 1):
+                self._direct.send_message(request)
+                if answered.wait(min(STEP_TIMEOUT, max(self.deadline.remaining(), 0.0))):
+                    break
+            else:
+                raise LinkTimeoutError(
+                    f"link timeout: the vehicle did not confirm clearing its {kind}")
+        finally:
+            self._direct.unsubscribe_message(subscription)
+        if acked[0] != MAV_MISSION_ACCEPTED:
+            raise VehicleRejectedError(
+                f"vehicle refused to clear its {kind} list: {result_name(acked[0])}")
 
     def upload(
         self, items: list[MissionItem], mission_type: int, first_index: int = 0,

@@ -213,6 +213,7 @@ class MissionProtocol:
             lambda: link.mav.mission_request_list_send(
                 link.target_system, link.target_component, mission_type),
             {"MISSION_COUNT", "MISSION_ACK"}, mission_type,
+            stale=_late_ack,
         )
         if msg is None:
             raise LinkTimeoutError(f"link timeout: the vehicle did not send its {kind} count")
@@ -249,13 +250,15 @@ class MissionProtocol:
 
     # ---- shared -------------------------------------------------------------------
 
-    def _ask(self, send: Callable[[], None], wanted: set[str], mission_type: int) -> Any:
+    def _ask(self, send: Callable[[], None], wanted: set[str], mission_type: int,
+             stale: Callable[[Any], bool] = lambda _msg: False) -> Any:
         """Send, then wait STEP_TIMEOUT for a ``wanted`` reply of ``mission_type``; resend
-        up to MAX_RETRIES times. The reply, or None when the vehicle stayed silent."""
+        up to MAX_RETRIES times. The reply, or None when the vehicle stayed silent.
+        Replies ``stale`` says belong to an earlier exchange (a late ACK) are skipped."""
         for _attempt in range(MAX_RETRIES + 1):
             send()
             msg = self.link.recv(wanted, STEP_TIMEOUT)
-            while msg is not None and msg.mission_type != mission_type:
+            while msg is not None and (msg.mission_type != mission_type or stale(msg)):
                 msg = self.link.recv(wanted, STEP_TIMEOUT)
             if msg is not None:
                 return msg
@@ -302,6 +305,11 @@ class MissionProtocol:
         else:
             where = _name(kind, last_seq, first_index)
         return f"vehicle rejected {where}: {result_name(result)}"
+
+
+def _late_ack(msg: Any) -> bool:
+    """An ACCEPTED ``MISSION_ACK`` answers an earlier transfer or clear, not a request."""
+    return msg.get_type() == "MISSION_ACK" and msg.type == mavlink.MAV_MISSION_ACCEPTED
 
 
 def _name(kind: str, seq: int, first_index: int) -> str:

@@ -43,6 +43,8 @@ class Vehicle(Protocol):
     def download(self, mission_type: int,
                  progress: Progress | None = None) -> list[MissionItem]: ...
 
+    def clear(self, mission_type: int) -> None: ...
+
     def close(self) -> None: ...
 
 
@@ -93,13 +95,16 @@ def upload_mission(
     mission: Mission, url: LinkUrl, via: str = "pymavlink", timeout: float = DEFAULT_TIMEOUT,
     fence: bool = True, signing_key: bytes | None = None, autopilot: str | None = None,
     attempts: int = DEFAULT_ATTEMPTS, progress: Progress | None = None, item_copies: int = 1,
+    rally: bool = True,
 ) -> UploadReport:
     """Upload ``mission`` to the vehicle at ``url`` and verify it by reading it back.
 
     ``timeout`` (s) bounds the whole call. ``autopilot`` overrides the HEARTBEAT's
-    (``"ardupilot"``, ``"px4"``, ``"generic"``). ``fence=False`` leaves the vehicle's
-    fence alone. ``item_copies`` > 1 sends each requested item that many times
-    (pymavlink path; helps on lossy links). Returns only when every list sent reads
+    (``"ardupilot"``, ``"px4"``, ``"generic"``). The vehicle's fence and rally lists
+    become the mission's, empty ones included (so none is left over from an earlier
+    upload); ``fence=False`` / ``rally=False`` leave the vehicle's list alone.
+    ``item_copies`` > 1 sends each requested item that many times (pymavlink path;
+    helps on lossy links). Returns only when every list sent reads
     back equal.
     """
     deadline = Deadline(timeout)
@@ -109,9 +114,9 @@ def upload_mission(
         family = _autopilot(autopilot, vehicle)
         report = UploadReport(autopilot=family, via=via)
         lists = [(MAV_MISSION_TYPE_MISSION, mission.items)]
-        if fence and mission.fence:
+        if fence:
             lists.append((MAV_MISSION_TYPE_FENCE, mission.fence))
-        if mission.rally:
+        if rally:
             lists.append((MAV_MISSION_TYPE_RALLY, mission.rally))
         wires = [to_wire(items, family, mission_type, mission.home)
                  for mission_type, items in lists]
@@ -148,7 +153,10 @@ def _upload_verified(
     for attempt in range(1, attempts + 1):
         last = attempt == attempts or deadline.expired()
         try:
-            vehicle.upload(wire, mission_type, first_index, progress, copies)
+            if wire:
+                vehicle.upload(wire, mission_type, first_index, progress, copies)
+            else:  # MISSION_CLEAR_ALL: MAVSDK refuses empty uploads, some vehicles mind count 0
+                vehicle.clear(mission_type)
             ack_lost = None
         except AckLostError as err:
             ack_lost = err  # the read-back decides whether the vehicle has it
