@@ -13,6 +13,10 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
    * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core.
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
    planned with the default settings (n-PSO, 100 x 100), and how time grows.
+3. 10,000 spheres in a 400 m x 400 m x 80 m scene (radius 0.5-2 m, clearance 1 m),
+   10,000 tiny ones (2-10 cm, clearance 0.5 m), and 10,000 tiny ones packed into a
+   20 m cube on the straight line: default settings, goal <= 10 s on one core; the
+   mission export (reduction and flown-leg check) is timed too.
 
 Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
 ``--profile`` adds a cProfile of the case-10 plan.
@@ -31,6 +35,8 @@ import numpy as np
 from scipy.interpolate import splev, splprep
 
 from uavplan.cost import segment_squared_distances
+from uavplan.mission.build import ExportSettings
+from uavplan.mission.export import export_mission
 from uavplan.planner import DEFAULT_HANDLES, build_problem, default_samples, plan
 from uavplan.pso import VARIANTS, optimise
 from uavplan.scenario import Scenario, load_scenario, parse_scenario
@@ -40,6 +46,7 @@ REPEATS = 3  # the fast timings are the best of this many runs
 SCALE_COUNTS = (100, 300, 1000)
 SCALE_SIDE = 5000.0  # m
 SCALE_HEIGHT = 150.0  # m
+DENSE_KINDS = ("spheres", "tiny", "cluster")
 
 
 def main() -> None:
@@ -82,6 +89,60 @@ def main() -> None:
               f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
               f"  length {result.length:7.0f} m{growth}")
         previous = (count, took)
+    print("10,000 NFZ in 400 m x 400 m x 80 m, default settings (n-PSO, 100 x 100)")
+    for kind in DENSE_KINDS:
+        scene = dense_scene(kind)
+        began = time.perf_counter()
+        result = plan(scene)
+        took = time.perf_counter() - began
+        line = (f"  {kind:8s} {took:7.3f} s  M = {result.sample_count}"
+                f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
+                f"  length {result.length:5.0f} m  ({result.curve})")
+        if result.feasible:
+            began = time.perf_counter()
+            exported = export_mission(result.path, scene, ExportSettings())
+            line += (f"; export {time.perf_counter() - began:.3f} s,"
+                     f" {len(exported.mission.items)} items")
+        print(line)
+
+
+def dense_scene(kind: str, count: int = 10_000, seed: int = 3) -> Scenario:
+    """10,000 seeded spheres in a 400 m scene: ``spheres`` (radius 0.5-2 m, clearance 1 m),
+    ``tiny`` (2-10 cm, clearance 0.5 m) or ``cluster`` (tiny, in a 20 m cube mid-route).
+
+    Zones keep clear of start and goal and of the climb and landing columns above them.
+    """
+    rng = np.random.default_rng([seed, count, DENSE_KINDS.index(kind)])
+    size = np.array([400.0, 400.0, 80.0])
+    start, goal = np.array([20.0, 20.0, 10.0]), np.array([380.0, 370.0, 20.0])
+    clearance = 1.0 if kind == "spheres" else 0.5
+    low, high = (0.5, 2.0) if kind == "spheres" else (0.02, 0.1)
+    box = (np.array([190.0, 185.0, 5.0]), np.array([210.0, 205.0, 25.0])) if kind == "cluster" \
+        else (np.zeros(3), size)
+    radii = rng.uniform(low, high, count)
+    centers = rng.uniform(*box, (count, 3))
+
+    def blocking(c: np.ndarray, r: np.ndarray) -> np.ndarray:
+        bad = np.zeros(len(c), dtype=bool)
+        for p in (start, goal):
+            reach = r + clearance + 1.0
+            bad |= np.linalg.norm(c - p, axis=1) < reach
+            bad |= (np.linalg.norm(c[:, :2] - p[:2], axis=1) < reach) & (c[:, 2] < p[2] + reach)
+        return bad
+
+    bad = blocking(centers, radii)
+    while bad.any():
+        centers[bad] = rng.uniform(*box, (int(bad.sum()), 3))
+        bad = blocking(centers, radii)
+    return parse_scenario({
+        "name": f"dense-{kind}",
+        "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+        "bounds": {"min": [0, 0, 0], "max": size.tolist()},
+        "start": start.tolist(), "goal": goal.tolist(),
+        "nfz": [{"center": c.tolist(), "radius": float(r)}
+                for c, r in zip(centers, radii, strict=True)],
+        "clearance": clearance,
+    }, source=f"<dense-{kind}>")
 
 
 def per_particle_plan(scenario: Scenario) -> float:
