@@ -16,6 +16,7 @@ import signal
 import socket
 import struct
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -87,8 +88,7 @@ def start_ardupilot(tmp: Path, home: tuple[float, float, float] = HOME,
                     speedup: int = 10) -> Sitl:
     """ArduPilot Copter SITL, fresh eeprom (``-w``), on a TCP port nobody holds."""
     instance = next(i for i in _INSTANCES if _free_tcp(5760 + 10 * i))
-    workdir = tmp / f"ardupilot-{instance}"
-    workdir.mkdir()
+    workdir = Path(tempfile.mkdtemp(prefix=f"ardupilot-{instance}-", dir=tmp))
     lat, lon, alt = home
     with open(workdir / "sitl.out", "wb") as out:
         process = subprocess.Popen(
@@ -131,8 +131,7 @@ def start_px4(tmp: Path, home: tuple[float, float, float] = HOME, speed: float =
                      if all(_free_udp(port + i) for port in (14540, 14580, 18570))), None)
     if instance is None:
         raise RuntimeError("no free PX4 instance (1-9)")
-    workdir = tmp / f"px4-{instance}"
-    workdir.mkdir()
+    workdir = Path(tempfile.mkdtemp(prefix=f"px4-{instance}-", dir=tmp))
     tree = _px4_tree(workdir)
     lat, lon, alt = home
     env = dict(os.environ, PX4_SYS_AUTOSTART="10040", PX4_SIMULATOR="sihsim",

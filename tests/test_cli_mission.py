@@ -116,7 +116,7 @@ def test_check_passes_our_missions(mission_files, suffix):
     assert result.exit_code == 0, result.output
     first = result.stdout.splitlines()[0]
     assert "items" in first and "min clearance" in first
-    assert "2 m required (1 m clearance + 1 m track margin)" in first
+    assert "2.5 m required (1 m clearance + 1.5 m track margin)" in first
     assert "return to launch" in result.stdout
 
 
@@ -171,7 +171,7 @@ def test_check_of_a_malformed_file_exits_2_in_a_real_process(tmp_path, write_sce
 
 
 @pytest.mark.parametrize(("firmware", "option", "margin"), [
-    ("ardupilot", [], 1.0), ("px4", [], 2.0), ("px4", ["--track-margin", "0.5"], 0.5),
+    ("ardupilot", [], 1.5), ("px4", [], 2.0), ("px4", ["--track-margin", "0.5"], 0.5),
 ])
 def test_mission_legs_keep_the_clearance_plus_the_track_margin(
         write_scene, tmp_path, firmware, option, margin):

@@ -6,11 +6,11 @@ and overshoots when it brakes for the last waypoint before ``LAND``. The *track 
 is the distance the track may stray from the legs; legs that clear every zone by the
 scenario's clearance plus the margin give a track that clears it by the clearance.
 
-Defaults, measured on the SITLs in ``../shared`` (largest 3D distance of the flown
-track from the mission's legs, judged by ``uavplan check-flight --mission``, default
-speeds, no wind; the README has the figures): ArduPilot Copter 0.74 m, PX4 1.33 m
-(1.3-1.5 m in other flights); :data:`TRACK_MARGINS` rounds them up with room to spare.
-A real airframe in wind strays more: measure yours and set ``--track-margin``.
+Defaults, measured on the SITLs in ``../shared`` with ``scripts/sitl_flights.py``
+(largest 3D distance of the flown track from the mission's legs, default speeds, no
+wind; the README has the figures): ArduPilot Copter up to 0.90 m, PX4 up to 1.34 m;
+:data:`TRACK_MARGINS` adds about half of that again. A real airframe in wind strays
+more: measure yours (``uavplan check-flight --mission``) and set ``--track-margin``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import replace
 from ..errors import InputError
 from ..scenario import Scenario
 
-TRACK_MARGINS = {"ardupilot": 1.0, "px4": 2.0, "generic": 2.0}  # m
+TRACK_MARGINS = {"ardupilot": 1.5, "px4": 2.0, "generic": 2.0}  # m
 MAX_TRACK_MARGIN = 1000.0  # m
 
 
