@@ -4,8 +4,13 @@ Decision variables are K handle points (x, y, z; x, y when planar) inside the
 bounds. The swarm evaluates every particle's interpolating spline through
 start, handles and goal on M samples with one matrix product
 (:func:`uavplan.spline.interpolation_basis`). The winner is smoothed with
-``splprep(s=0.2)`` (the paper's smoothing) and sampled densely; if smoothing
-would cost clearance, the interpolating spline the swarm optimised is kept.
+``splprep(s=0.2)`` (the paper's smoothing) and sampled densely by arc length.
+Feasibility is decided once, on what the exported mission flies: the polyline
+through the output samples must clear every zone by the clearance plus the
+exporter's rounding margin (exact segment distances) and stay in the bounds; if the
+smoothed path does not, the interpolating spline the swarm optimised, then its
+M-sample polyline, are tried. The climb to the start and the landing descent are
+checked before the swarm starts (:mod:`uavplan.flyable`).
 """
 
 from __future__ import annotations
