@@ -37,6 +37,7 @@ class Script:
     alter_seq: int | None = None  # store this seq with z + 5 m
     stall_seq: int | None = None  # fall silent instead of requesting this seq
     signing_key: bytes | None = None
+    boot_seconds: float = 0.0  # report MAV_STATE_BOOT and refuse uploads this long, as ArduPilot
     requests_seen: list[tuple[str, int]] = field(default_factory=list)
 
 
@@ -72,20 +73,27 @@ class ScriptedVehicle:
         self._thread.join(timeout=2)
         self._conn.close()
 
+    def _booting(self) -> bool:
+        return time.monotonic() < self._booted_at
+
     def _run(self) -> None:
         last_beat = 0.0
+        self._booted_at = time.monotonic() + self.script.boot_seconds
         while not self._stop.is_set():
             if time.monotonic() - last_beat > 0.2 and self._peer_known():
                 last_beat = time.monotonic()
+                state = mavlink.MAV_STATE_BOOT if self._booting() else mavlink.MAV_STATE_STANDBY
                 self._conn.mav.heartbeat_send(
-                    mavlink.MAV_TYPE_QUADROTOR, self.script.autopilot, 0, 0, 0
+                    mavlink.MAV_TYPE_QUADROTOR, self.script.autopilot, 0, 0, state
                 )
             msg = self._conn.recv_match(blocking=True, timeout=0.05)
             if msg is None or msg.get_type() == "BAD_DATA":
                 continue
             self.received_signed.append(msg.get_signed())
             kind = msg.get_type()
-            if kind == "MISSION_COUNT":
+            if kind == "MISSION_COUNT" and self._booting():  # "Only 0 items are supported"
+                self._ack(mavlink.MAV_MISSION_NO_SPACE, msg.mission_type)
+            elif kind == "MISSION_COUNT":
                 self._receive(msg.count, msg.mission_type)
             elif kind == "MISSION_REQUEST_LIST":
                 self._send(msg.mission_type)

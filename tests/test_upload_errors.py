@@ -110,3 +110,19 @@ def test_tcp_peer_closing_the_link_exits_6(plan_file):
         server.close()
     assert run.code == 6
     assert "link lost" in error_line(run)
+
+
+def test_a_booting_vehicle_is_waited_for_not_uploaded_to(plan_file):
+    """ArduPilot refuses uploads with MAV_MISSION_NO_SPACE while its HEARTBEAT says
+    MAV_STATE_BOOT; uavplan waits until the vehicle has booted."""
+    with ScriptedVehicle(Script(boot_seconds=1.5)) as vehicle:
+        run = uavplan_here("upload", str(plan_file), "--connect", vehicle.url, "--timeout", "8")
+    assert run.code == 0, run.stderr
+    assert run.stdout.startswith("uploaded and verified")
+
+
+def test_a_vehicle_that_never_boots_exits_6(plan_file):
+    with ScriptedVehicle(Script(boot_seconds=60)) as vehicle:
+        run = uavplan_here("upload", str(plan_file), "--connect", vehicle.url, "--timeout", "2")
+    assert run.code == 6
+    assert "still booting" in error_line(run)
