@@ -1,0 +1,342 @@
+"""Exact shortest paths among discs in a plane: the tangent visibility graph.
+
+In a plane, a sphere of inflated radius R whose centre lies ``dz`` off the plane cuts a
+disc of radius ``sqrt(R^2 - dz^2)`` (none when ``|dz| >= R``). The shortest path from
+start to goal that keeps out of every open disc and inside a convex region (the
+bounds box cut by the plane: a set of half-planes) consists of straight segments
+tangent to the discs and arcs along the disc boundaries; it never bends at a wall of
+the convex region. So it is found exactly by Dijkstra's algorithm
+(:func:`scipy.sparse.csgraph.dijkstra`) on the graph whose nodes are start, goal and the
+tangent points of every start/goal tangent and every bitangent (outer and inner) of
+every pair of discs, whose segment edges are those tangents that no other disc blocks,
+and whose arc edges join angularly adjacent tangent points on each circle along arcs
+that stay inside the region and out of the other discs.
+
+:func:`planar_optimum` applies it to a planar scenario (the oracle of the planar
+optimality gap); :func:`plane_route` to any plane through start and goal of a 3D
+scenario (the planner's global route in 3D, see :mod:`uavplan.auto`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TOL = 1e-9  # m: a tangent touching a disc to within this is not blocked by it
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class Route2D:
+    """A shortest route in plane coordinates."""
+
+    length: float  # m, exact (segments + arcs)
+    pieces: list  # ("line", p, q) or ("arc", centre, radius, angle_from, sweep (signed))
+    arcs: int  # number of arc pieces of positive length
+
+    def polyline(self, max_bulge: float = 0.01, max_angle: float = 0.1) -> np.ndarray:
+        """Points (n, 2) of a polyline that never enters a disc: every arc is replaced by
+        its circumscribed polygon (tangent lines), whose corners lie at most
+        ``max_bulge`` m outside the circle; a piece turns by at most ``max_angle`` rad."""
+        points = [self.pieces[0][1] if self.pieces[0][0] == "line" else None]
+        for piece in self.pieces:
+            if piece[0] == "line":
+                points.append(piece[2])
+                continue
+            _, centre, radius, start, sweep = piece
+            step = min(max_angle, 2.0 * math.acos(min(1.0, radius / (radius + max_bulge))))
+            count = max(1, math.ceil(abs(sweep) / max(step, 1e-6)))
+            delta = sweep / count
+            angles = start + (np.arange(count) + 0.5) * delta
+            corner = radius / math.cos(delta / 2.0)
+            points += list(centre + corner * np.column_stack([np.cos(angles), np.sin(angles)]))
+            end = start + sweep
+            points.append(centre + radius * np.array([math.cos(end), math.sin(end)]))
+        pts = np.array([p for p in points if p is not None], dtype=float)
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12])
+        keep[-1] = True
+        return pts[keep]
+
+
+def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
+    """Shortest path (2D) from ``start`` to ``goal`` outside the open discs (``centers``
+    (n, 2), ``radii`` (n,)) and inside the half-planes ``walls`` (w, 3) rows (a, b, c):
+    a x + b y <= c; None when no path exists. Start and goal must be outside every
+    disc and inside the walls."""
+    start = np.asarray(start, float)
+    goal = np.asarray(goal, float)
+    centers = np.asarray(centers, float).reshape(-1, 2)
+    radii = np.asarray(radii, float).reshape(-1)
+    walls = _normalised(walls)
+    keep = radii > 0
+    centers, radii = centers[keep], radii[keep]
+    n = len(radii)
+
+    # --- nodes: start (0), goal (1), tangent points on circles --------------------
+    node_circle = [-1, -1]
+    node_angle = [0.0, 0.0]
+    seg_a, seg_b, seg_own = [], [], []  # segment edges as node pairs + circles to skip
+
+    def add_node(circle: np.ndarray, angle: np.ndarray) -> np.ndarray:
+        first = len(node_circle)
+        node_circle.extend(circle.tolist())
+        node_angle.extend(angle.tolist())
+        return np.arange(first, first + len(circle))
+
+    # start/goal tangents
+    for index, point in ((0, start), (1, goal)):
+        offset = point - centers
+        d = np.hypot(offset[:, 0], offset[:, 1])
+        ok = d > radii
+        base = np.arctan2(offset[:, 1], offset[:, 0])
+        alpha = np.arccos(np.clip(radii / np.where(ok, d, 1.0), -1.0, 1.0))
+        for sign in (1.0, -1.0):
+            circles = np.flatnonzero(ok)
+            nodes = add_node(circles, base[ok] + sign * alpha[ok])
+            seg_a.append(np.full(len(nodes), index))
+            seg_b.append(nodes)
+            seg_own.append(np.column_stack([circles, circles]))
+    seg_a.append(np.array([0]))
+    seg_b.append(np.array([1]))
+    seg_own.append(np.array([[-1, -1]]))
+
+    # bitangents
+    if n >= 2:
+        i, j = np.triu_indices(n, 1)
+        delta = centers[j] - centers[i]
+        d = np.hypot(delta[:, 0], delta[:, 1])
+        phi = np.arctan2(delta[:, 1], delta[:, 0])
+        for inner in (False, True):
+            gap = (radii[i] + radii[j]) if inner else (radii[i] - radii[j])
+            ratio = gap / np.maximum(d, 1e-300)
+            ok = np.abs(ratio) < 1.0
+            beta = np.arccos(np.clip(ratio, -1.0, 1.0))
+            for sign in (1.0, -1.0):
+                theta = phi[ok] + sign * beta[ok]
+                a = add_node(i[ok], theta)
+                b = add_node(j[ok], theta + (math.pi if inner else 0.0))
+                seg_a.append(a)
+                seg_b.append(b)
+                seg_own.append(np.column_stack([i[ok], j[ok]]))
+
+    node_circle = np.array(node_circle, dtype=np.intp)
+    node_angle = np.array(node_angle, dtype=float)
+    xy = np.empty((len(node_circle), 2))
+    xy[:2] = start, goal
+    on = node_circle >= 0
+    xy[on] = centers[node_circle[on]] + radii[node_circle[on], None] * np.column_stack(
+        [np.cos(node_angle[on]), np.sin(node_angle[on])])
+
+    # node validity: inside the walls, not inside another disc
+    valid = np.ones(len(xy), bool)
+    if len(walls):
+        valid &= np.all(xy @ walls[:, :2].T <= walls[:, 2] + TOL, axis=1)
+    if n:
+        for first in range(0, len(xy), 4096):
+            part = slice(first, first + 4096)
+            gap = np.hypot(xy[part, None, 0] - centers[None, :, 0],
+                           xy[part, None, 1] - centers[None, :, 1]) - radii
+            own = node_circle[part]
+            gap[np.flatnonzero(own >= 0), own[own >= 0]] = np.inf
+            valid[part] &= gap.min(axis=1) >= -TOL
+    valid[:2] = True
+
+    # --- segment edges --------------------------------------------------------------
+    sa = np.concatenate(seg_a)
+    sb = np.concatenate(seg_b)
+    own = np.concatenate(seg_own)
+    ok = valid[sa] & valid[sb]
+    sa, sb, own = sa[ok], sb[ok], own[ok]
+    if n and len(sa):
+        blocked = np.zeros(len(sa), bool)
+        for first in range(0, len(sa), max(1, (1 << 20) // n)):
+            part = slice(first, first + max(1, (1 << 20) // n))
+            gap = _segment_gaps(xy[sa[part]], xy[sb[part]], centers, radii)
+            rows = np.arange(gap.shape[0])
+            for column in (0, 1):
+                mine = own[part, column]
+                gap[rows[mine >= 0], mine[mine >= 0]] = np.inf
+            blocked[part] = gap.min(axis=1) < -TOL
+        sa, sb = sa[~blocked], sb[~blocked]
+    seg_len = np.linalg.norm(xy[sb] - xy[sa], axis=1)
+
+    # --- arc edges: adjacent valid tangent points on each circle -----------------
+    arc_a, arc_b, arc_len, arc_info = [], [], [], []
+    for circle in range(n):
+        nodes = np.flatnonzero((node_circle == circle) & valid)
+        if len(nodes) < 2:
+            continue
+        angles = np.mod(node_angle[nodes], _TWO_PI)
+        order = np.argsort(angles)
+        nodes, angles = nodes[order], angles[order]
+        sweep = np.mod(np.roll(angles, -1) - angles, _TWO_PI)
+        if len(nodes) == 2:
+            sweep[1] = _TWO_PI - sweep[0]
+        free = ~_arc_blocked(circle, angles, sweep, centers, radii, walls)
+        nxt = np.roll(nodes, -1)
+        for k in np.flatnonzero(free):
+            arc_a.append(nodes[k])
+            arc_b.append(nxt[k])
+            arc_len.append(radii[circle] * sweep[k])
+            arc_info.append((circle, angles[k], sweep[k]))
+    # graph
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    u = np.concatenate([sa, np.array(arc_a, dtype=np.intp)])
+    v = np.concatenate([sb, np.array(arc_b, dtype=np.intp)])
+    w = np.concatenate([seg_len, np.array(arc_len, dtype=float)])
+    kind = np.concatenate([np.full(len(sa), -1), np.arange(len(arc_a))])
+    lo, hi = np.minimum(u, v), np.maximum(u, v)
+    order = np.lexsort((w, hi, lo))
+    lo, hi, w, kind, u = lo[order], hi[order], w[order], kind[order], u[order]
+    first = np.ones(len(lo), bool)
+    first[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
+    lo, hi, w, kind, u = lo[first], hi[first], w[first], kind[first], u[first]
+    size = len(xy)
+    graph = coo_matrix((np.maximum(w, 1e-15), (lo, hi)), shape=(size, size)).tocsr()
+    dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
+    if not np.isfinite(dist[1]):
+        return None
+    keys = lo * size + hi  # sorted: lexsort by (lo, hi) above
+    chain = [1]
+    while chain[-1] != 0:
+        chain.append(int(pred[chain[-1]]))
+    chain.reverse()
+    pieces = []
+    arcs = 0
+    for a, b in zip(chain[:-1], chain[1:], strict=True):
+        edge = int(np.searchsorted(keys, min(a, b) * size + max(a, b)))
+        k, source = int(kind[edge]), int(u[edge])
+        if k < 0:
+            pieces.append(("line", xy[a].copy(), xy[b].copy()))
+            continue
+        circle, angle, sweep = arc_info[k]
+        if source == a:  # stored counter-clockwise from a
+            pieces.append(("arc", centers[circle], float(radii[circle]), angle, sweep))
+        else:
+            pieces.append(("arc", centers[circle], float(radii[circle]), angle + sweep, -sweep))
+        arcs += 1
+    return Route2D(float(dist[1]), pieces, arcs)
+
+
+def _normalised(walls) -> np.ndarray:
+    if walls is None:
+        return np.empty((0, 3))
+    walls = np.asarray(walls, float).reshape(-1, 3)
+    norm = np.hypot(walls[:, 0], walls[:, 1])
+    keep = norm > 1e-12
+    return walls[keep] / norm[keep, None]
+
+
+def _segment_gaps(a, b, centers, radii) -> np.ndarray:
+    """Distance (E, n) from segments a->b (E, 2) to the disc boundaries (negative inside)."""
+    d = b - a
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    t = ((centers[None, :, 0] - a[:, None, 0]) * d[:, None, 0]
+         + (centers[None, :, 1] - a[:, None, 1]) * d[:, None, 1]) / dd[:, None]
+    np.clip(t, 0.0, 1.0, out=t)
+    ox = centers[None, :, 0] - a[:, None, 0] - t * d[:, None, 0]
+    oy = centers[None, :, 1] - a[:, None, 1] - t * d[:, None, 1]
+    return np.hypot(ox, oy) - radii[None, :]
+
+
+def _arc_blocked(circle, angles, sweep, centers, radii, walls) -> np.ndarray:
+    """Whether each counter-clockwise arc (from ``angles``, by ``sweep``) of ``circle``
+    enters another disc or leaves a wall. Arc ends are valid nodes (outside both)."""
+    c, r = centers[circle], radii[circle]
+    psi, half = [], []
+    delta = centers - c
+    d = np.hypot(delta[:, 0], delta[:, 1])
+    others = np.arange(len(radii)) != circle
+    cut = others & (d < r + radii - TOL) & (d + radii > r + TOL) & (d + r > radii + TOL)
+    cosine = (r * r + d[cut] ** 2 - radii[cut] ** 2) / (2.0 * r * d[cut])
+    psi.append(np.arctan2(delta[cut, 1], delta[cut, 0]))
+    half.append(np.arccos(np.clip(cosine, -1.0, 1.0)))
+    if len(walls):
+        reach = walls[:, :2] @ c + r - walls[:, 2]  # > 0: the circle crosses the wall
+        out = reach > TOL
+        ratio = (walls[out, 2] - walls[out, :2] @ c) / r
+        psi.append(np.arctan2(walls[out, 1], walls[out, 0]))
+        half.append(np.arccos(np.clip(ratio, -1.0, 1.0)))
+    psi = np.concatenate(psi)
+    half = np.concatenate(half)
+    if len(psi) == 0:
+        return np.zeros(len(angles), bool)
+    # blocked interval (psi - half, psi + half); relative start from each arc's start
+    rel = np.mod(psi[None, :] - half[None, :] - angles[:, None], _TWO_PI)
+    inside = (rel < sweep[:, None] - 1e-12) | (rel + 2 * half[None, :] > _TWO_PI + 1e-12)
+    return inside.any(axis=1)
+
+
+# --- scenarios -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PlaneRoute:
+    """A shortest route within one plane through start and goal, in local ENU metres."""
+
+    length: float  # m, exact within the plane
+    points: np.ndarray  # (n, 3) polyline (arcs as circumscribed polygons)
+    arcs: int  # arc pieces
+    tilt: float  # rad, the plane's rotation about the start-goal line (0: planar scenario)
+
+
+def plane_frame(scenario, tilt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Origin and in-plane axes e1, e2 of the plane through start and goal turned by
+    ``tilt`` rad about the start-goal line (tilt 0 contains the horizontal normal to it
+    when that exists). For a planar scenario, the plane of the bounds: x and y."""
+    if scenario.planar:
+        return (np.array([0.0, 0.0, float(scenario.bounds_min[2])]), np.array([1.0, 0, 0]),
+                np.array([0.0, 1.0, 0]))
+    s = np.asarray(scenario.start, float)
+    axis = np.asarray(scenario.goal, float) - s
+    e1 = axis / max(np.linalg.norm(axis), 1e-300)
+    side = np.cross([0.0, 0.0, 1.0], e1)
+    if np.linalg.norm(side) < 1e-9:
+        side = np.cross([1.0, 0.0, 0.0], e1)
+    side /= np.linalg.norm(side)
+    up = np.cross(e1, side)
+    return s, e1, math.cos(tilt) * side + math.sin(tilt) * up
+
+
+def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0,
+                max_bulge: float = 0.01) -> PlaneRoute | None:
+    """The shortest route in the plane :func:`plane_frame` (``tilt``) from start to goal
+    that keeps ``scenario.clearance + inflate`` m from every zone and stays inside the
+    bounds; None when that plane holds none."""
+    origin, e1, e2 = plane_frame(scenario, tilt)
+    normal = np.cross(e1, e2)
+    rel = scenario.nfz_centers - origin
+    dz = rel @ normal
+    reach = scenario.nfz_radii + scenario.clearance + inflate
+    cut = np.abs(dz) < reach
+    centers = np.column_stack([rel[cut] @ e1, rel[cut] @ e2])
+    radii = np.sqrt(reach[cut] ** 2 - dz[cut] ** 2)
+    frame = np.column_stack([e1, e2])  # (3, 2): p = origin + frame @ (u, v)
+    walls = []
+    for axis in range(3):
+        row = frame[axis]
+        if np.hypot(*row) < 1e-12:
+            continue
+        walls.append([row[0], row[1], scenario.bounds_max[axis] - origin[axis]])
+        walls.append([-row[0], -row[1], origin[axis] - scenario.bounds_min[axis]])
+    to_plane = np.column_stack([(scenario.start - origin) @ e1, (scenario.start - origin) @ e2])
+    goal = np.array([(scenario.goal - origin) @ e1, (scenario.goal - origin) @ e2])
+    route = shortest_route(to_plane[0], goal, centers, radii, walls)
+    if route is None:
+        return None
+    flat = route.polyline(max_bulge=max_bulge)
+    points = origin + flat @ frame.T
+    points[0], points[-1] = scenario.start, scenario.goal
+    np.clip(points, scenario.bounds_min, scenario.bounds_max, out=points)
+    return PlaneRoute(route.length, points, route.arcs, tilt)
+
+
+def planar_optimum(scenario, inflate: float = 0.0) -> PlaneRoute | None:
+    """The exact shortest path of a planar scenario keeping ``clearance + inflate`` from
+    every zone, inside the bounds (its ``length`` is exact); None when none exists."""
+    if not scenario.planar:
+        raise ValueError("planar_optimum needs a planar scenario (bounds z min == max)")
+    return plane_route(scenario, inflate=inflate)
