@@ -189,3 +189,15 @@ def test_mission_legs_keep_the_clearance_plus_the_track_margin(
     tighter = _run("check", out, source, "--track-margin", f"{gap - 1.0 + 0.05:g}")
     assert tighter.exit_code == 4 and "UNSAFE" in tighter.stdout
     assert _run("check", out, source, *option).exit_code == 0
+
+
+def test_only_what_is_flown_is_held_to_the_climb_and_the_landing(write_scene, tmp_path):
+    """A zone over the goal blocks `--end land` but not `--end loiter`; a zone under the
+    start blocks every mission but not a path .json, which flies neither."""
+    over_goal = write_scene(scene(nfz=[{"center": [95, 90, 8], "radius": 5}]), "goal.json")
+    _one_line_error(_run("plan", over_goal, "-q", "-o", tmp_path / "land.plan"), 2,
+                    "nfz[0] blocks the")
+    assert _run("plan", over_goal, "-q", "--end", "loiter",
+                "-o", tmp_path / "loiter.plan").exit_code == 0
+    under_start = write_scene(UNDER_START, "start.json")
+    assert _run("plan", under_start, "-q", "-o", tmp_path / "path.json").exit_code == 0

@@ -42,18 +42,6 @@ def interpolation_basis(n_nodes: int, n_samples: int) -> np.ndarray:
     return basis
 
 
-def smooth_path(nodes: np.ndarray, n_samples: int, smoothing: float = SMOOTHING) -> np.ndarray:
-    """Sample the ``splprep(s=smoothing)`` cubic spline through ``nodes`` (n, d), metres.
-
-    Uses the same uniform parameters as :func:`interpolation_basis`; start and
-    goal are weighted heavily and then returned exactly. Samples are uniform in
-    the spline parameter; :func:`arc_length_samples` spaces them evenly instead.
-    """
-    samples = smoothed_curve(nodes, smoothing)(np.linspace(0.0, 1.0, n_samples))
-    samples[0], samples[-1] = nodes[0], nodes[-1]
-    return samples
-
-
 def smoothed_curve(nodes: np.ndarray, smoothing: float = SMOOTHING) -> Callable:
     """The ``splprep(s=smoothing)`` cubic spline through ``nodes`` (n, d) as ``u -> (len(u), d)``.
 

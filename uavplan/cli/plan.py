@@ -138,9 +138,13 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
 
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:
+        # a mission climbs from the ground to the start and, with --end land, descends
+        # at the goal; a path .json flies neither
+        mission = suffix not in (None, ".json")
         result = plan(
             loaded, algorithm=algorithm, particles=particles, iterations=iterations,
             seed=seed, handles=handles, samples=samples, progress=progress,
+            climb=mission, landing=mission and end == "land",
         )
     if not quiet:
         click.echo(summary(result))
