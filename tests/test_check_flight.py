@@ -435,3 +435,13 @@ def test_help_examples_run_on_committed_files(monkeypatch):
         assert (ROOT / argv[0]).is_file() and (ROOT / argv[1]).is_file(), argv
         result = run(*argv)
         assert result.exit_code == (4 if "nfz" in argv[0] else 0), (argv, result.output)
+
+
+def test_a_track_straying_more_than_the_track_margin_says_so(monkeypatch):
+    """The bounds log flies a different route from the flown mission: far more than the
+    1.5 m ArduPilot track margin off its legs; the PX4 flight, 1.30 m, is within it."""
+    monkeypatch.chdir(ROOT)
+    strayed = run("tests/flightlogs/bounds.tlog", IRCHEL, "--mission", FLOWN_PLAN)
+    assert "more than the 1.5 m track margin" in strayed.stdout
+    kept = run("tests/flightlogs/sitl-px4.ulg", IRCHEL, "--mission", FLOWN_PLAN)
+    assert kept.exit_code == 0 and "track margin" not in kept.stdout

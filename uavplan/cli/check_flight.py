@@ -12,6 +12,7 @@ from ..errors import UnsafeMissionError
 from ..flightlog import read_track
 from ..mission.formats import read_mission
 from ..mission.safety import flown_route
+from ..mission.tracking import TRACK_MARGINS
 from ..scenario import load_scenario
 from ..track_check import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
 from .common import report_errors
@@ -65,6 +66,13 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet):
             notes.append(f"{mission_file}: the route ends at seq {planned.return_seq}"
                          " (return to launch): the flight home after it is not on the route")
     report = check_track(track, loaded_scenario, altitude, home_alt, route)
+    if mission_file is not None and report.deviation is not None:
+        margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
+        if report.deviation.distance > margin:
+            notes.append(
+                f"the track strayed {report.deviation.distance:.2f} m from the mission's legs,"
+                f" more than the {margin:g} m track margin uavplan plans {mission.firmware}"
+                " missions with: plan this vehicle's missions with a larger --track-margin")
     if not quiet:
         for line in render(report, mission_file):
             click.echo(line)
