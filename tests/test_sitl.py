@@ -99,7 +99,7 @@ def _fly_and_check(tmp_path: Path, vehicle: sitl.Sitl, mission_file: Path,
     (not only the legs) keeps the scenario's clearance, judged by check-flight."""
     mission = read_mission(mission_file)
     scenario = load_scenario(scenario_file)
-    flight = sitl.fly_mission(vehicle, tmp_path / "flight.tlog")
+    flight = sitl.fly_mission(vehicle, tmp_path / "flight.tlog", timeout=300)
     assert flight.landed, f"no landing within the time limit ({flight.seconds:.0f} s)"
     # every waypoint reached (ArduPilot reports no LAND as reached: it lands and disarms)
     waypoints = {k for k, item in enumerate(mission.items)
