@@ -61,7 +61,7 @@ def main() -> None:
             case = 2 * index + parity + 1
             for suffix, scene in (("", flat), ("-3d", tall)):
                 name = f"case{case:02d}{suffix}"
-                planner = {"algorithm": "npso", "particles": particles,
+                planner = {"algorithm": "auto", "particles": particles,
                            "iterations": iterations, "seed": 1}
                 data = {"name": f"paper-{name}", "origin": ORIGIN, **scene, "planner": planner}
                 (args.out / f"{name}.json").write_text(json.dumps(data, indent=1) + "\n")

@@ -25,9 +25,8 @@ def test_plan_writes_local_path_json(write_scene, tmp_path):
     assert doc["points"][0] == [5, 5, 10]
     assert doc["points"][-1] == [95, 90, 20]
     assert doc["feasible"] is True
-    assert doc["algorithm"] == "npso"
-    assert len(doc["history"]["best_cost"]) == 40
-    assert "npso: cost" in result.stdout and "feasible" in result.stdout
+    assert doc["algorithm"] == "auto"  # the default pipeline; -a npso: tests/test_auto.py
+    assert "auto: cost" in result.stdout and "feasible" in result.stdout
 
 
 def test_quiet_prints_nothing(write_scene, tmp_path):

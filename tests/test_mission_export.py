@@ -65,7 +65,7 @@ def test_unseen_scenes_fly_legs_that_clear_every_nfz(tmp_path, seed, suffix):
 @pytest.fixture(scope="module")
 def irchel():
     s = parse_scenario(json.loads((ROOT / "missions" / "irchel-park.json").read_text()))
-    return s, plan(s, particles=40, iterations=60)
+    return s, plan(s, algorithm="npso", particles=40, iterations=60)  # a swarm path
 
 
 def test_items_are_takeoff_speed_waypoints_end(irchel):

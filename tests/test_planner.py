@@ -7,13 +7,13 @@ import pytest
 from conftest import scene, walled_scene
 from scenes import random_scene
 
-from uavplan import parse_scenario, plan, planner
+from uavplan import parse_scenario, planner
 from uavplan.cost import segment_squared_distances
 from uavplan.errors import InputError
 from uavplan.flyable import ROUNDING_MARGIN
 from uavplan.planner import DEFAULT_HANDLES, OUTPUT_SPACING, PLANNING_MARGIN, default_samples
 from uavplan.pso import SwarmResult
-from uavplan.scenario import ALGORITHMS
+from uavplan.scenario import PSO_ALGORITHMS as ALGORITHMS  # the paper's variants
 
 EASY = scene(
     nfz=[{"center": [30, 70, 20], "radius": 10}, {"center": [70, 30, 20], "radius": 10}],
@@ -29,6 +29,13 @@ PLANAR = scene(
     start=[5, 50, 15], goal=[95, 50, 15],
     nfz=[{"center": [50, 52, 15], "radius": 15}, {"center": [20, 20, 40], "radius": 5}],
 )
+
+
+def plan(scenario, **settings):
+    """The paper's swarm (n-PSO unless told): these tests are of the swarm planner; the
+    default pipeline (auto) has tests/test_auto.py."""
+    settings.setdefault("algorithm", "npso")
+    return planner.plan(scenario, **settings)
 
 
 def _clearances(result):

@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +25,7 @@ from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths
 from .errors import InputError
 from .flyable import check_columns, polyline_clearance, required_clearance
 from .pso import VARIANTS, Progress, optimise
+from .result import PlanResult
 from .scenario import Scenario
 from .spline import (
     SMOOTHING,
@@ -43,60 +43,6 @@ PLANNING_MARGIN = 0.1  # m added to every zone in the swarm's cost: slack for st
 CURVES = ("smoothed", "interpolating", "polyline")  # final-path candidates, in order of choice
 MAX_ZONE_TESTS = 6e9  # segment-zone tests per plan (pruning-product pairs), ~10 s of one core
 _BOUNDS_SLACK = 1e-6  # m, as the exporter's reduction (mission/reduce.py) judges the bounds
-
-
-@dataclass
-class PlanResult:
-    """A planned path and how it was found. Lengths and clearances in metres, local ENU."""
-
-    scenario: Scenario = field(repr=False)
-    algorithm: str
-    seed: int
-    particles: int
-    iterations: int
-    handle_count: int
-    sample_count: int
-    path: np.ndarray = field(repr=False)  # (n, 3) smoothed samples, start first, goal last
-    handles: np.ndarray = field(repr=False)  # (K, 3)
-    cost: float  # best swarm cost F (eq. 3) on the M hot-loop samples
-    length: float  # length of ``path``
-    min_clearance: float  # smallest distance of the polyline ``path`` to an NFZ surface
-    feasible: bool  # polyline clears every NFZ by clearance + rounding margin, inside bounds
-    smoothing: float  # splprep s used for ``path`` (0.2, or 0 when smoothing cost clearance)
-    best_cost_history: np.ndarray = field(repr=False)
-    diversity_history: np.ndarray = field(repr=False)
-    neighbourhood_history: np.ndarray = field(repr=False)
-    wall_time: float = 0.0  # s
-    curve: str = "smoothed"  # which of CURVES ``path`` follows
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary with the path, handles and per-iteration histories."""
-        return {
-            "frame": "local-enu",
-            "scenario": self.scenario.name,
-            "origin": vars(self.scenario.origin),
-            "algorithm": self.algorithm,
-            "seed": self.seed,
-            "particles": self.particles,
-            "iterations": self.iterations,
-            "handle_count": self.handle_count,
-            "sample_count": self.sample_count,
-            "cost": self.cost,
-            "length": self.length,
-            "min_clearance": self.min_clearance,
-            "clearance_required": self.scenario.clearance,
-            "feasible": self.feasible,
-            "smoothing": self.smoothing,
-            "curve": self.curve,
-            "wall_time": self.wall_time,
-            "points": np.round(self.path, 4).tolist(),
-            "handles": np.round(self.handles, 4).tolist(),
-            "history": {
-                "best_cost": self.best_cost_history.tolist(),
-                "diversity": self.diversity_history.tolist(),
-                "neighbourhood": self.neighbourhood_history.tolist(),
-            },
-        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -205,6 +151,10 @@ def plan(
     k = settings.handles or DEFAULT_HANDLES
     m = settings.samples or default_samples(scenario)
     check_columns(scenario, climb=climb, landing=landing)
+    if settings.algorithm == "auto":  # the default pipeline: global route + polish
+        from .auto import plan_auto
+
+        return plan_auto(scenario, progress)
     _keep_temporaries_on_the_heap()
     began = time.perf_counter()
     problem = build_problem(scenario, k, m)

@@ -37,7 +37,8 @@ from .errors import ScenarioError
 from .fileio import read_input
 from .jsonfields import FieldReader, kind, shown
 
-ALGORITHMS = ("npso", "wpso", "cpso")
+PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
+ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.auto)
 
 MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
 MAX_LENGTH = 1e6  # m: NFZ radius and clearance
@@ -56,7 +57,7 @@ MAX_SEED = 2**64 - 1  # numpy's SeedSequence takes any non-negative integer; 64 
 class PlannerSettings:
     """Optimiser settings; ``None`` means "choose from the scenario"."""
 
-    algorithm: str = "npso"
+    algorithm: str = "auto"
     particles: int = 100
     iterations: int = 100
     seed: int = 1

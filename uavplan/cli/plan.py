@@ -46,7 +46,9 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
 
 @click.command("plan")
 @click.argument("scenario", type=click.Path(path_type=Path))
-@click.option("-a", "--algorithm", type=click.Choice(ALGORITHMS), help="PSO variant [npso].")
+@click.option("-a", "--algorithm", type=click.Choice(ALGORITHMS),
+              help="auto: exact/plane-route pipeline; npso, wpso, cpso: the paper's PSO"
+              " [scenario or auto].")
 @click.option("--particles", type=_setting("particles"), help="Swarm size [scenario or 100].")
 @click.option("--iterations", type=_setting("iterations"), help="Iterations [scenario or 100].")
 @click.option("--seed", type=click.IntRange(0, MAX_SEED),
@@ -134,7 +136,10 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         pyplot()
     # The planner (scipy.interpolate, ~0.4 s) is imported here, not at start-up, and
     # before plan() starts its clock: the reported time is planning only.
-    from ..planner import plan
+    if (algorithm or loaded.planner.algorithm) == "auto":
+        from ..auto import plan  # no swarm, no scipy.interpolate: faster start
+    else:
+        from ..planner import plan
 
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:
@@ -148,6 +153,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         )
     if not quiet:
         click.echo(summary(result))
+    if not result.feasible and result.reason:
+        raise NoFeasiblePathError(f"{scenario}: {result.reason}")
     if not result.feasible:
         raise NoFeasiblePathError(
             f"{scenario}: no feasible path found by {result.algorithm} (seed {result.seed}):"

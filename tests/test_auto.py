@@ -1,0 +1,77 @@
+"""The default pipeline (``auto``): exact route in the plane, plane routes in 3D, n-PSO
+restarts as the fallback, and "no path exists" said when it is known."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from conftest import scene, walled_scene
+
+import uavplan.auto as auto
+from uavplan.cli import main
+from uavplan.exact import planar_optimum
+from uavplan.flyable import polyline_clearance, required_clearance
+from uavplan.mission.build import ExportSettings
+from uavplan.mission.export import export_mission
+from uavplan.planner import plan
+from uavplan.scenario import parse_scenario
+
+PLANAR = scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]}, start=[5, 5, 15],
+               goal=[95, 90, 15],
+               nfz=[{"center": [50, 50, 15], "radius": 12}, {"center": [25, 30, 12], "radius": 8},
+                    {"center": [75, 70, 18], "radius": 9}])
+
+
+def test_planar_default_is_within_a_fraction_of_a_percent_of_the_exact_optimum():
+    s = parse_scenario(PLANAR)
+    result = plan(s)
+    assert result.algorithm == "auto" and result.feasible
+    optimum = planar_optimum(s).length
+    assert optimum < result.length < 1.002 * optimum
+    assert np.array_equal(result.path[0], s.start) and np.array_equal(result.path[-1], s.goal)
+    assert np.all(np.linalg.norm(np.diff(result.path, axis=0), axis=1) <= 0.5 + 1e-9)
+    gap = polyline_clearance(result.path, s.nfz_centers, s.nfz_radii)
+    assert gap >= required_clearance(s)
+    exported = export_mission(result.path, result.scenario, ExportSettings(), False)
+    assert exported.report.min_clearance >= s.clearance
+
+
+def test_3d_default_is_feasible_and_shorter_than_the_swarm():
+    s = parse_scenario(scene(nfz=[{"center": [50, 50, 15], "radius": 12},
+                                  {"center": [30, 25, 10], "radius": 6}]))
+    result = plan(s)
+    swarm = plan(s, algorithm="npso", seed=1)
+    assert result.feasible and result.curve == "route"
+    assert result.length <= swarm.length
+    assert polyline_clearance(result.path, s.nfz_centers, s.nfz_radii) >= required_clearance(s)
+    assert np.all(result.path >= s.bounds_min) and np.all(result.path <= s.bounds_max)
+
+
+def test_no_planar_path_is_said_to_exist_none(write_scene):
+    result = plan(parse_scenario(walled_scene()))
+    assert not result.feasible and "no feasible path exists" in result.reason
+    run = CliRunner().invoke(main, ["plan", str(write_scene(walled_scene())), "-q"])
+    assert run.exit_code == 3
+    assert "no feasible path exists in the plane" in run.stderr
+
+
+def test_3d_without_a_plane_route_falls_back_to_npso_restarts(monkeypatch):
+    monkeypatch.setattr(auto, "best_plane_route", lambda scenario: None)
+    s = parse_scenario(scene(planner={"particles": 20, "iterations": 30, "seed": 1}))
+    result = plan(s)
+    assert result.algorithm == "auto" and result.feasible
+    assert result.curve.startswith("npso-restart-")
+
+
+@pytest.mark.parametrize("algorithm", ["npso", "auto"])
+def test_cli_default_is_auto_and_npso_stays_the_papers(write_scene, tmp_path, algorithm):
+    out = tmp_path / "path.json"
+    args = ["plan", str(write_scene(scene())), "-q", "-o", str(out)]
+    args += ["-a", algorithm] if algorithm == "npso" else []
+    assert CliRunner().invoke(main, args).exit_code == 0
+    doc = json.loads(out.read_text())
+    assert doc["algorithm"] == algorithm and doc["feasible"] is True
+    assert len(doc["history"]["best_cost"]) == (40 if algorithm == "npso" else 0)

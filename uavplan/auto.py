@@ -1,0 +1,271 @@
+"""The default planner (``-a auto``): a global route, a local polish, then a final check.
+
+1. **Global route.** Planar scenario: the exact shortest path among the discs the
+   inflated zones cut from the plane (:func:`uavplan.exact.plane_route`, the tangent
+   visibility graph); optimal up to the :data:`ROUTE_INFLATE` margin, so nothing is
+   polished. 3D scenario: the same exact solver in :data:`TILTS` planes through start
+   and goal (turned about the start-goal line); every sphere cuts each plane in a disc
+   and the bounds in a convex polygon.
+2. **Polish (3D).** The :data:`POLISHED` shortest plane routes are resampled to
+   polylines of N vertices and each is shortened off its plane with L-BFGS-B
+   (:func:`scipy.optimize.minimize`, analytic gradient, vertices boxed by the bounds):
+   length + a quadratic penalty on exact segment-to-centre distances below the inflated
+   radius; the shortest feasible result wins.
+3. **Fallback.** When no plane holds a route (3D), or more than :data:`MAX_ROUTE_ZONES`
+   zones reach the bounds (the tangent graph grows as n^2), the paper's n-PSO is
+   restarted with fresh seeds until a feasible path appears or :data:`FALLBACK_BUDGET`
+   seconds pass (each restart is refused like ``-a npso`` when its work is too large).
+4. **Check.** Every candidate is judged like every other plan
+   (:mod:`uavplan.flyable`): its polyline must clear every zone by clearance + the
+   exporter's rounding margin, exact segment distances, and stay in the bounds.
+
+A planar scenario without a route has none at all (the exact graph is complete): the
+result then says so in ``reason``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .cost import path_lengths
+from .exact import PlaneRoute, plane_route
+from .flyable import check_columns, polyline_clearance, required_clearance
+
+ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
+POLISH_INFLATE = 0.05  # m, the polish's own target beyond the clearance
+TILTS = 12  # planes through start and goal tried in 3D (every 15 degrees)
+REFINE = 8  # golden-section steps on the best tilt
+POLISH = False  # polish the best plane route in 3D (L-BFGS-B): measured no gain, see README
+PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
+MAX_ROUTE_ZONES = 300  # more zones near the path than this: the n-PSO fallback at once
+FALLBACK_BUDGET = 10.0  # s of n-PSO restarts when no plane route exists
+_OUTPUT_SPACING = 0.5  # m, as the planner's output samples
+_MAX_OUTPUT = 5000
+
+
+def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, handles=None,
+         samples=None, progress=None, climb: bool = True, landing: bool = True):
+    """:func:`uavplan.planner.plan` for ``algorithm`` ``"auto"`` (the scenario's default),
+    without importing the swarm or scipy.interpolate (start-up time of ``uavplan plan``)."""
+    scenario = scenario.with_planner(algorithm=algorithm, particles=particles,
+                                     iterations=iterations, seed=seed, handles=handles,
+                                     samples=samples)
+    if scenario.planner.algorithm != "auto":
+        from .planner import plan as swarm_plan
+
+        return swarm_plan(scenario, progress=progress, climb=climb, landing=landing)
+    check_columns(scenario, climb=climb, landing=landing)
+    return plan_auto(scenario, progress)
+
+
+def plan_auto(scenario, progress=None):
+    """Plan ``scenario`` (planner settings already applied, climb and landing checked) with
+    the default pipeline; a :class:`~uavplan.result.PlanResult`, ``algorithm`` ``"auto"``."""
+    began = time.perf_counter()
+    need = required_clearance(scenario)
+    candidates: list[tuple[np.ndarray, str]] = []
+    reason = ""
+    if len(_zones(scenario, ROUTE_INFLATE)[1]) > MAX_ROUTE_ZONES:  # tangents grow as n^2
+        return _fallback(scenario, began, progress)
+    if scenario.planar:
+        route = plane_route(scenario, inflate=ROUTE_INFLATE)
+        if route is None:
+            reason = _planar_reason(scenario)
+        else:
+            candidates.append((route.points, "route"))
+    else:
+        route = best_plane_route(scenario)
+        if route is not None:
+            if POLISH:
+                candidates.append((polish(scenario, route), "polished"))
+            candidates.append((route.points, "route"))
+    if progress is not None:
+        progress(1, 1)
+    best = None
+    for points, curve in candidates:
+        length = float(path_lengths(points[None])[0])
+        if best is not None and length >= best[1]:
+            continue
+        clearance = polyline_clearance(points, scenario.nfz_centers, scenario.nfz_radii,
+                                       near=need)
+        if clearance >= need and _inside(scenario, points):
+            best = (points, length, clearance, curve)
+    if best is None and not scenario.planar:
+        return _fallback(scenario, began, progress)
+    return _result(scenario, best, began, reason)
+
+
+def best_plane_route(scenario) -> PlaneRoute | None:
+    """The shortest route over planes through start and goal: :data:`TILTS` tilts, then
+    a golden-section search (:data:`REFINE` steps) within one step of the best."""
+    routes = {}
+
+    def length(tilt: float) -> float:
+        tilt = float(np.mod(tilt, math.pi))
+        if tilt not in routes:
+            routes[tilt] = plane_route(scenario, inflate=ROUTE_INFLATE, tilt=tilt)
+        route = routes[tilt]
+        return math.inf if route is None else route.length
+
+    grid = np.linspace(0.0, math.pi, TILTS, endpoint=False)
+    lengths = [length(t) for t in grid]
+    if not np.isfinite(min(lengths)):
+        return None
+    step = math.pi / TILTS
+    low, high = grid[int(np.argmin(lengths))] - step, grid[int(np.argmin(lengths))] + step
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    a, b = high - ratio * (high - low), low + ratio * (high - low)
+    fa, fb = length(a), length(b)
+    for _ in range(REFINE):
+        if fa <= fb:
+            high, b, fb = b, a, fa
+            a = high - ratio * (high - low)
+            fa = length(a)
+        else:
+            low, a, fa = a, b, fb
+            b = low + ratio * (high - low)
+            fb = length(b)
+    found = [r for r in routes.values() if r is not None]
+    return min(found, key=lambda r: r.length)
+
+
+def polish(scenario, route: PlaneRoute, vertices: int | None = None) -> np.ndarray:
+    """The plane route shortened in 3D (polyline, start and goal fixed), see module doc."""
+    from scipy.optimize import minimize
+
+    points = route.points
+    length = float(path_lengths(points[None])[0])
+    centers, reach = _zones(scenario, POLISH_INFLATE)
+    if vertices is None:
+        spacing = 0.5 * float(np.median(reach)) if len(reach) else length
+        vertices = int(np.clip(math.ceil(length / max(spacing, 1e-3)), 24, 300))
+    x0 = _resample(points, vertices + 2)[1:-1]
+    start, goal = scenario.start.astype(float), scenario.goal.astype(float)
+    lower = np.tile(scenario.bounds_min, vertices)
+    upper = np.tile(scenario.bounds_max, vertices)
+
+    def cost(flat):
+        inner = flat.reshape(-1, 3)
+        p = np.vstack([start, inner, goal])
+        value, grad = _length_and_penalty(p, centers, reach)
+        return value, grad[1:-1].ravel()
+
+    found = minimize(cost, x0.ravel(), jac=True, method="L-BFGS-B",
+                     bounds=list(zip(lower, upper, strict=True)),
+                     options={"maxiter": 400, "gtol": 1e-7})
+    return np.vstack([start, found.x.reshape(-1, 3), goal])
+
+
+def _length_and_penalty(p, centers, reach):
+    """Length + PENALTY * sum max(0, R - d)^2 of polyline ``p`` (n, 3) and its gradient."""
+    a, b = p[:-1], p[1:]
+    step = b - a
+    norm = np.maximum(np.linalg.norm(step, axis=1), 1e-12)
+    unit = step / norm[:, None]
+    grad = np.zeros_like(p)
+    grad[:-1] -= unit
+    grad[1:] += unit
+    value = float(norm.sum())
+    if len(reach):
+        dd = np.maximum((step * step).sum(axis=1), 1e-24)
+        t = np.clip(((centers[None, :, :] - a[:, None, :]) * step[:, None, :]).sum(axis=2)
+                    / dd[:, None], 0.0, 1.0)  # (S, n)
+        near = a[:, None, :] + t[..., None] * step[:, None, :]
+        diff = near - centers[None, :, :]
+        d = np.maximum(np.linalg.norm(diff, axis=2), 1e-12)
+        violation = np.maximum(reach[None, :] - d, 0.0)
+        if violation.any():
+            value += PENALTY * float((violation**2).sum())
+            pull = (-2.0 * PENALTY * violation / d)[..., None] * diff  # d term / d near
+            grad[:-1] += ((1.0 - t)[..., None] * pull).sum(axis=1)
+            grad[1:] += (t[..., None] * pull).sum(axis=1)
+    return value, grad
+
+
+def _resample(points: np.ndarray, count: int) -> np.ndarray:
+    """``count`` points evenly spaced along the polyline ``points``."""
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    where = np.linspace(0.0, along[-1], count)
+    return np.column_stack([np.interp(where, along, points[:, k]) for k in range(3)])
+
+
+def densify(points: np.ndarray, spacing: float) -> np.ndarray:
+    """The polyline with points added so that no gap exceeds ``spacing`` (as
+    :func:`uavplan.spline.densify`, without importing scipy.interpolate)."""
+    steps = np.diff(points, axis=0)
+    pieces = np.maximum(np.ceil(np.linalg.norm(steps, axis=1) / spacing), 1).astype(int)
+    owner = np.repeat(np.arange(len(steps)), pieces)
+    first = np.cumsum(pieces) - pieces
+    fraction = (np.arange(len(owner)) - first[owner]) / pieces[owner]
+    return np.vstack([points[owner] + fraction[:, None] * steps[owner], points[-1:]])
+
+
+def _zones(scenario, inflate: float) -> tuple[np.ndarray, np.ndarray]:
+    reach = scenario.nfz_radii + scenario.clearance + inflate
+    nearest = np.clip(scenario.nfz_centers, scenario.bounds_min, scenario.bounds_max)
+    keep = np.linalg.norm(scenario.nfz_centers - nearest, axis=1) < reach
+    return scenario.nfz_centers[keep], reach[keep]
+
+
+def _inside(scenario, path: np.ndarray) -> bool:
+    low = np.all(path >= scenario.bounds_min - 1e-6)
+    return bool(low and np.all(path <= scenario.bounds_max + 1e-6))
+
+
+def _planar_reason(scenario) -> str:
+    """Why a planar scenario has no path (the exact graph found none)."""
+    return ("no feasible path exists in the plane: the zones, inflated by the"
+            f" {scenario.clearance:g} m clearance, wall the start off from the goal within"
+            " the bounds (exact tangent-graph search)")
+
+
+def _fallback(scenario, began: float, progress):
+    """n-PSO restarts (seed, seed + 1, ...) until one is feasible or the budget is spent."""
+    from .planner import plan as swarm_plan
+
+    seed = scenario.planner.seed
+    result = None
+    while result is None or (not result.feasible
+                             and time.perf_counter() - began < FALLBACK_BUDGET):
+        result = swarm_plan(scenario.with_planner(algorithm="npso", seed=seed % 2**64),
+                      climb=False, landing=False)
+        seed += 1
+    result.algorithm = "auto"
+    result.curve = f"npso-restart-{seed - scenario.planner.seed}"
+    result.wall_time = time.perf_counter() - began
+    if not result.feasible:
+        result.reason = ("no feasible path found: no plane through start and goal holds a"
+                         f" route (or too many zones for one), and n-PSO restarts (seeds"
+                         f" {scenario.planner.seed}..{seed - 1}) found none in"
+                         f" {FALLBACK_BUDGET:g} s")
+    return result
+
+
+def _result(scenario, best, began: float, reason: str):
+    from .result import PlanResult
+
+    if best is None:
+        path = np.vstack([scenario.start, scenario.goal]).astype(float)
+        length = float(np.linalg.norm(scenario.goal - scenario.start))
+        clearance = polyline_clearance(path, scenario.nfz_centers, scenario.nfz_radii)
+        curve, feasible = "none", False
+    else:
+        points, length, clearance, curve = best
+        spacing = max(_OUTPUT_SPACING, length / max(_MAX_OUTPUT - len(points), 1))
+        path = densify(points, spacing) if len(points) < _MAX_OUTPUT else points
+        feasible = True
+        vertices = points[1:-1]
+    empty = np.empty(0)
+    settings = scenario.planner
+    return PlanResult(
+        scenario=scenario, algorithm="auto", seed=settings.seed, particles=0, iterations=0,
+        handle_count=0 if best is None else len(vertices), sample_count=len(path), path=path,
+        handles=np.empty((0, 3)) if best is None else vertices, cost=length, length=length,
+        min_clearance=clearance, feasible=feasible, smoothing=0.0,
+        best_cost_history=empty, diversity_history=empty,
+        neighbourhood_history=np.empty(0, dtype=int),
+        wall_time=time.perf_counter() - began, curve=curve, reason=reason,
+    )
