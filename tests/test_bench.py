@@ -74,3 +74,20 @@ def test_unknown_cases_exit_2(missions, tmp_path):
     result = _bench(missions, tmp_path / "r", "--dims", "2d", "--cases", "x")
     assert result.exit_code == 2
     assert "--cases" in result.stderr
+
+
+def test_bench_auto_row_reports_the_gap_to_the_exact_optimum(missions, tmp_path):
+    out = tmp_path / "r"
+    result = _bench(missions, out, "--auto", "--no-figures")
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader((out / "runs.csv").open()))
+    auto = [r for r in rows if r["algorithm"] == "auto"]
+    assert len(rows) == 2 * 4 * 2 and len(auto) == 4
+    for row in rows:
+        if row["dims"] == "2d":  # every planar run is at least the exact optimum
+            assert float(row["length"]) >= float(row["optimum"]) - 1e-9
+    planar = [r for r in auto if r["dims"] == "2d"]
+    assert all(float(r["length"]) <= 1.01 * float(r["optimum"]) for r in planar)
+    report = (out / "report.md").read_text()
+    assert "Default pipeline (auto): optimality gap (planar" in report
+    assert "| case01 | 26.367 |" in report

@@ -11,7 +11,8 @@
   NFZ by the scenario's clearance, and a motion is checked exactly (segment to
   sphere-centre distance), which is finer than any sampling resolution. They
   minimise path length and get the same wall time as n-PSO took on that seed.
-  They return polylines, not splines.
+  They return polylines, not splines. ``ompl-bitstar-auto`` is BIT* again with the
+  default pipeline's (``auto``) wall time on that seed.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from .runner import RunSpec, diversity_summary, thin_path
 
 PYSWARMS = ("pyswarms-gbest", "pyswarms-lbest")
 OMPL = ("ompl-rrtstar", "ompl-bitstar")
+BITSTAR_AT_AUTO = "ompl-bitstar-auto"  # BIT* with the default pipeline's wall time
 PEERS = PYSWARMS + OMPL
 _STANDARD = {"c1": 1.49618, "c2": 1.49618, "w": 0.7298}
 _TOL = 1e-6  # m
@@ -51,7 +53,7 @@ def run_peer(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
     """Record of one peer run (same keys as the swarm runs where they apply)."""
     if spec.algorithm in PYSWARMS:
         return _pyswarms(scenario, spec)
-    if spec.algorithm in OMPL:
+    if spec.algorithm in OMPL or spec.algorithm == BITSTAR_AT_AUTO:
         return _ompl(scenario, spec)
     raise ValueError(f"unknown peer {spec.algorithm!r}")
 

@@ -13,7 +13,10 @@ LABELS = {
     "cpso": "c-PSO", "wpso": "w-PSO", "npso": "n-PSO",
     "pyswarms-gbest": "pyswarms GlobalBest", "pyswarms-lbest": "pyswarms LocalBest",
     "ompl-rrtstar": "OMPL RRT*", "ompl-bitstar": "OMPL BIT*",
+    "auto": "auto (default)", "ompl-bitstar-auto": "OMPL BIT* at auto's time",
 }
+AUTO = "auto"
+BITSTAR_AT_AUTO = "ompl-bitstar-auto"
 SWARMS = ("cpso", "wpso", "npso")
 SWARM_PEERS = ("pyswarms-gbest", "pyswarms-lbest")
 PLANNER_PEERS = ("ompl-rrtstar", "ompl-bitstar")
@@ -37,6 +40,8 @@ def render(records: list[Record], meta: dict[str, Any], figures: list[str]) -> s
         out += _feasibility_time_table(groups, names, label, algorithms) + [""]
         if algorithms & set(SWARM_PEERS + PLANNER_PEERS):
             out += _peer_table(groups, names, label, algorithms) + [""]
+        if AUTO in algorithms:
+            out += _gap_table(groups, names, label, dims) + [""]
     out += _findings(groups, cases, algorithms) + [""]
     if figures:
         out += ["## Figures", ""]
@@ -147,7 +152,8 @@ def _diversity_table(groups, names, label) -> list[str]:
 
 
 def _feasibility_time_table(groups, names, label, algorithms) -> list[str]:
-    shown = [a for a in (*SWARMS, *SWARM_PEERS, *PLANNER_PEERS) if a in algorithms]
+    shown = [a for a in (*SWARMS, AUTO, *SWARM_PEERS, *PLANNER_PEERS, BITSTAR_AT_AUTO)
+             if a in algorithms]
     head = [
         f"## Feasibility rate and mean wall time per run (Fig. 4 analogue; {label})", "",
         "| case | " + " | ".join(f"{LABELS[a]} feasible" for a in shown) + " | "
@@ -214,6 +220,52 @@ def _peer_table(groups, names, label, algorithms) -> list[str]:
     summary = ["| geometric mean | " + " | ".join(_ratio(_geomean(ratios[a])) for a in ratios)
                + " | |"]
     return head + rows + summary
+
+
+def _gap_table(groups, names, label, dims) -> list[str]:
+    """The default pipeline's optimality gap: median length over the exact planar optimum
+    (uavplan.exact, zones + clearance) and over OMPL BIT* given auto's wall time."""
+    head = [
+        f"## Default pipeline (auto): optimality gap ({label})", "",
+        "Median path length over feasible runs. *optimum*: the exact shortest path of the"
+        " planar case (tangent visibility graph over the discs the zones + clearance cut"
+        " from the plane, inside the bounds); the planner must keep 2 cm more. *BIT* at"
+        " auto's time*: OMPL BIT* given the wall time auto took on that seed; *BIT* at"
+        " n-PSO's time*: the peer row above.", "",
+        "| case | optimum m | auto m | auto / optimum | n-PSO / optimum | auto feasible |"
+        " auto mean s | BIT* at auto's time m (solved) | auto / BIT* (auto's time) |"
+        " auto / BIT* (n-PSO's time) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def median(name, algorithm):
+        runs = [r["length"] for r in groups.get((name, algorithm), []) if r["feasible"]]
+        return (float(np.median(runs)) if runs else math.nan), len(runs)
+
+    rows, gaps = [], []
+    for name in names:
+        if (name, AUTO) not in groups:
+            continue
+        runs = groups[name, AUTO]
+        optimum = float(runs[0].get("optimum", math.nan))
+        auto, _ = median(name, AUTO)
+        npso, _ = median(name, "npso")
+        bit, solved = median(name, BITSTAR_AT_AUTO)
+        bit_npso, _ = median(name, "ompl-bitstar")
+        gaps.append(auto / optimum)
+        tried = len(groups.get((name, BITSTAR_AT_AUTO), []))
+        rows.append(
+            f"| {name} | {_num(optimum)} | {_num(auto)} | {_ratio(auto / optimum)} |"
+            f" {_ratio(npso / optimum)} | {summarise(runs).feasible_rate:.0%} |"
+            f" {summarise(runs).time_mean:.3f} | {_num(bit)} ({solved}/{tried}) |"
+            f" {_ratio(auto / bit)} | {_ratio(auto / bit_npso)} |")
+    worst = [g for g in gaps if not math.isnan(g)]
+    tail = ["", f"Largest auto / optimum over these cases: {max(worst):.4f}."] if worst else []
+    return head + rows + tail
+
+
+def _num(value: float) -> str:
+    return "—" if math.isnan(value) else f"{value:.3f}"
 
 
 def _findings(groups, cases, algorithms) -> list[str]:

@@ -28,9 +28,11 @@ from ..jsonfields import json_text
 from ..planner import plan
 from ..scenario import Scenario, load_scenario
 
-BENCH_VERSION = 1  # bump when a run's meaning changes, to invalidate caches
+BENCH_VERSION = 2  # bump when a run's meaning changes, to invalidate caches (2: optimum)
 SWARMS = ("cpso", "wpso", "npso")
-RESULT_MODULES = ("scenario.py", "spline.py", "cost.py", "pso.py", "planner.py", "bench/peers.py")
+AUTO = "auto"  # the default pipeline (uavplan.auto)
+RESULT_MODULES = ("scenario.py", "spline.py", "cost.py", "pso.py", "planner.py", "bench/peers.py",
+                  "auto.py", "exact.py", "result.py")
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 PATH_POINTS = 200  # points of each run's path kept for the figures
 
@@ -90,6 +92,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     scenario = load_scenario(spec.case.path)
     if spec.algorithm in SWARMS:
         record = _swarm_record(scenario, spec)
+    elif spec.algorithm == AUTO:
+        record = _auto_record(scenario, spec)
     else:
         from . import peers  # optional dependencies, imported where they are used
 
@@ -106,8 +110,20 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "size": float(scenario.bounds_max[0] - scenario.bounds_min[0]),
         "nfz": scenario.nfz_count,
         "straight": straight,
+        "optimum": planar_optimum_length(scenario),
         **record,
     }
+
+
+def planar_optimum_length(scenario: Scenario) -> float:
+    """Exact shortest feasible length (m) of a planar case: zones + clearance, no margin
+    (:func:`uavplan.exact.planar_optimum`); NaN for 3D or when no path exists."""
+    if not scenario.planar:
+        return float("nan")
+    from ..exact import planar_optimum
+
+    route = planar_optimum(scenario)
+    return float("nan") if route is None else route.length
 
 
 def run_all(
@@ -190,6 +206,30 @@ def _swarm_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
         **diversity_summary(result.diversity_history),
         "best_cost_history": result.best_cost_history.tolist(),
         "diversity_history": result.diversity_history.tolist(),
+        "path": thin_path(result.path),
+    }
+
+
+def _auto_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
+    from ..auto import plan as auto_plan
+
+    result = auto_plan(scenario, algorithm=AUTO, seed=spec.seed)
+    nan = float("nan")
+    return {
+        "particles": result.particles,
+        "iterations": result.iterations,
+        "handles": result.handle_count,
+        "samples": result.sample_count,
+        "cost": result.length,
+        "length": result.length,
+        "min_clearance": result.min_clearance,
+        "feasible": result.feasible,
+        "wall_time": result.wall_time,
+        "curve": result.curve,
+        "final_diversity": nan,
+        "mean_diversity": nan,
+        "best_cost_history": [],
+        "diversity_history": [],
         "path": thin_path(result.path),
     }
 

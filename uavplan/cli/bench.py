@@ -16,7 +16,7 @@ from ..scenario import PLANNER_LIMITS
 from .common import progress_bar, report_errors
 
 CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "cost", "length",
-              "straight", "min_clearance", "feasible", "wall_time", "final_diversity",
+              "straight", "optimum", "min_clearance", "feasible", "wall_time", "final_diversity",
               "mean_diversity", "budget")
 
 
@@ -28,6 +28,9 @@ CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "c
 @click.option("--seeds", type=click.IntRange(1, 10_000), default=5, show_default=True,
               help="Seeds per case and algorithm (the paper used 5; 30 for statistics).")
 @click.option("--peers", is_flag=True, help="Also run pyswarms and OMPL (the bench extra).")
+@click.option("--auto", "with_auto", is_flag=True,
+              help="Also run the default pipeline (auto) and report its optimality gap"
+              " (with --peers: and BIT* at its wall time).")
 @click.option("--particles", type=click.IntRange(2, PLANNER_LIMITS["particles"]),
               help="Override every case's swarm size.")
 @click.option("--iterations", type=click.IntRange(1, PLANNER_LIMITS["iterations"]),
@@ -43,21 +46,24 @@ CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "c
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 @report_errors
-def bench_command(cases, dims, seeds, peers, particles, iterations, missions, out, cache, fresh,
-                  jobs, no_figures, quiet):
+def bench_command(cases, dims, seeds, peers, with_auto, particles, iterations, missions, out,
+                  cache, fresh, jobs, no_figures, quiet):
     """Benchmark c-PSO, w-PSO and n-PSO on the paper's ten cases; write OUT/report.md.
 
     Runs every case x algorithm x seed (seeds 1..N) in parallel, caching each run
     as JSON so an interrupted benchmark resumes. With --peers, pyswarms'
     GlobalBest/LocalBest PSO minimise the same cost and OMPL's RRT*/BIT* plan
-    the same scenes with n-PSO's wall time.
+    the same scenes with n-PSO's wall time. With --auto the default pipeline runs
+    too, and the report gives its length over the exact planar optimum and, with
+    --peers, over OMPL BIT* given the same wall time.
 
     \b
     Examples:
       uavplan bench --seeds 30 --peers --out docs/paper-report
+      uavplan bench --seeds 10 --auto --peers --out docs/default-report
       uavplan bench --cases 1,2 --dims 2d --seeds 2 --iterations 20 --out /tmp/b
     """
-    from ..bench.runner import SWARMS, RunSpec, default_jobs, find_cases, run_all  # scipy
+    from ..bench.runner import AUTO, SWARMS, RunSpec, default_jobs, find_cases, run_all  # scipy
 
     numbers = _parse_numbers(cases)
     wanted = ("2d", "3d") if dims == "both" else (dims,)
@@ -68,7 +74,7 @@ def bench_command(cases, dims, seeds, peers, particles, iterations, missions, ou
     jobs = jobs or default_jobs()
     began = time.perf_counter()
     missing: dict[str, str] = {}
-    algorithms = list(SWARMS)
+    algorithms = list(SWARMS) + ([AUTO] if with_auto else [])
     if peers:
         from ..bench.peers import OMPL, PYSWARMS, missing_peers
 
@@ -87,6 +93,14 @@ def bench_command(cases, dims, seeds, peers, particles, iterations, missions, ou
         planners = [RunSpec(case, a, seed, budget=round(budgets[case.name, seed], 3))
                     for case in found for a in OMPL if a not in missing
                     for seed in range(1, seeds + 1)]
+        if with_auto and "ompl-bitstar" not in missing:  # BIT* with auto's wall time
+            from ..bench.peers import BITSTAR_AT_AUTO
+
+            auto_times = {(r["case"], r["seed"]): r["wall_time"] for r in records
+                          if r["algorithm"] == AUTO}
+            planners += [RunSpec(case, BITSTAR_AT_AUTO, seed,
+                                 budget=max(round(auto_times[case.name, seed], 3), 0.001))
+                         for case in found for seed in range(1, seeds + 1)]
         cached_before += _count_cached(planners, cache, fresh)
         with progress_bar("planners", len(planners), quiet) as progress:
             records += run_all(planners, jobs, cache, progress, fresh)
@@ -95,7 +109,7 @@ def bench_command(cases, dims, seeds, peers, particles, iterations, missions, ou
     meta = {
         "title": "c-PSO, w-PSO and n-PSO on the paper's test cases"
                  + (", with peers" if peers else ""),
-        "command": _command(cases, dims, seeds, peers, particles, iterations, out),
+        "command": _command(cases, dims, seeds, peers, particles, iterations, out, with_auto),
         "runs": len(records), "cached": cached_before, "seeds": f"1..{seeds}", "jobs": jobs,
         "elapsed": time.perf_counter() - began,
         "run_time": sum(r["wall_time"] for r in records),
@@ -140,9 +154,10 @@ def _figures(records, out: Path, found) -> list[str]:
         return []
 
 
-def _command(cases, dims, seeds, peers, particles, iterations, out) -> str:
+def _command(cases, dims, seeds, peers, particles, iterations, out, with_auto=False) -> str:
     parts = ["uavplan bench", f"--cases {cases}", f"--dims {dims}", f"--seeds {seeds}"]
     parts += ["--peers"] if peers else []
+    parts += ["--auto"] if with_auto else []
     parts += [f"--particles {particles}"] if particles else []
     parts += [f"--iterations {iterations}"] if iterations else []
     return " ".join([*parts, f"--out {out}"])
