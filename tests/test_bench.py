@@ -91,3 +91,30 @@ def test_bench_auto_row_reports_the_gap_to_the_exact_optimum(missions, tmp_path)
     report = (out / "report.md").read_text()
     assert "Default pipeline (auto): optimality gap (planar" in report
     assert "| case01 | 26.367 |" in report
+
+
+def test_bench_runs_on_a_dask_cluster_with_the_same_cache(missions, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        result = _bench(missions, tmp_path / "a", "--dims", "2d", "--no-figures",
+                        "--scheduler", cluster.scheduler_address)
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader((tmp_path / "a" / "runs.csv").open()))
+    assert len(rows) == 6 and {r["algorithm"] for r in rows} == {"cpso", "wpso", "npso"}
+    again = _bench(missions, tmp_path / "b", "--dims", "2d", "--no-figures")  # local, cached
+    assert again.exit_code == 0
+    assert "6 runs (6 from cache)" in (tmp_path / "b" / "report.md").read_text()
+    assert [r["cost"] for r in csv.DictReader((tmp_path / "b" / "runs.csv").open())] == \
+        [r["cost"] for r in rows]
+
+
+def test_bench_unreachable_scheduler_exits_2(missions, tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    from uavplan.cli import bench
+
+    monkeypatch.setattr(bench, "SCHEDULER_TIMEOUT", 0.5)
+    result = _bench(missions, tmp_path / "r", "--dims", "2d", "--scheduler",
+                    "tcp://127.0.0.1:9")
+    assert result.exit_code == 2
+    assert "cannot reach the Dask scheduler" in result.stderr

@@ -132,8 +132,11 @@ def run_all(
     cache: Path | None,
     progress: Progress,
     fresh: bool = False,
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Records of ``specs`` in order: from ``cache`` where valid, else run on ``jobs`` cores."""
+    """Records of ``specs`` in order: from ``cache`` where valid, else run on ``jobs`` cores,
+    or on the Dask distributed cluster at ``scheduler`` (its workers need uavplan and the
+    scenario files at the same paths); the cache is written here either way."""
     records: dict[str, dict[str, Any]] = {}
     todo = []
     for spec in specs:
@@ -155,7 +158,9 @@ def run_all(
         done += 1
         progress(done, len(specs))
 
-    if jobs <= 1 or len(todo) <= 1:
+    if scheduler is not None and todo:
+        _run_on_cluster(todo, scheduler, keep)
+    elif jobs <= 1 or len(todo) <= 1:
         for spec in todo:
             keep(run_one(spec))
     else:
@@ -167,6 +172,17 @@ def run_all(
             for future in as_completed(futures):
                 keep(future.result())
     return [records[spec.key] for spec in specs]
+
+
+def _run_on_cluster(todo: list[RunSpec], scheduler: str, keep) -> None:
+    """Run ``todo`` on the Dask cluster at ``scheduler``, keeping records as they finish."""
+    from distributed import Client  # the cluster extra
+    from distributed import as_completed as finished
+
+    with Client(scheduler, timeout=30) as client:
+        futures = client.map(run_one, todo, pure=False)
+        for future in finished(futures):
+            keep(future.result())
 
 
 def default_jobs() -> int:

@@ -18,6 +18,7 @@ from .common import progress_bar, report_errors
 CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "cost", "length",
               "straight", "optimum", "min_clearance", "feasible", "wall_time", "final_diversity",
               "mean_diversity", "budget")
+SCHEDULER_TIMEOUT = 10.0  # s a --scheduler has to answer
 
 
 @click.command("bench")
@@ -43,11 +44,14 @@ CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "c
               help="Per-run JSON cache [MISSIONS/.cache].")
 @click.option("--fresh", is_flag=True, help="Ignore cached runs (they are still rewritten).")
 @click.option("--jobs", type=click.IntRange(1, 1024), help="Parallel processes [all cores].")
+@click.option("--scheduler", metavar="ADDRESS",
+              help="Run on a Dask distributed cluster (e.g. tcp://host:8786) instead of"
+              " local processes; cache and report stay here.")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 @report_errors
 def bench_command(cases, dims, seeds, peers, with_auto, particles, iterations, missions, out,
-                  cache, fresh, jobs, no_figures, quiet):
+                  cache, fresh, jobs, scheduler, no_figures, quiet):
     """Benchmark c-PSO, w-PSO and n-PSO on the paper's ten cases; write OUT/report.md.
 
     Runs every case x algorithm x seed (seeds 1..N) in parallel, caching each run
@@ -71,6 +75,8 @@ def bench_command(cases, dims, seeds, peers, with_auto, particles, iterations, m
     if not found:
         raise InputError(f"{missions}: no paper cases {cases} ({dims}) found (caseNN.json)")
     cache = cache if cache is not None else missions / ".cache"
+    if scheduler is not None:
+        _check_scheduler(scheduler)
     jobs = jobs or default_jobs()
     began = time.perf_counter()
     missing: dict[str, str] = {}
@@ -86,7 +92,7 @@ def bench_command(cases, dims, seeds, peers, with_auto, particles, iterations, m
              for case in found for a in algorithms for seed in range(1, seeds + 1)]
     cached_before = _count_cached(specs, cache, fresh)
     with progress_bar("swarms", len(specs), quiet) as progress:
-        records = run_all(specs, jobs, cache, progress, fresh)
+        records = run_all(specs, jobs, cache, progress, fresh, scheduler)
     if peers:
         budgets = {(r["case"], r["seed"]): r["wall_time"] for r in records
                    if r["algorithm"] == "npso"}
@@ -103,7 +109,7 @@ def bench_command(cases, dims, seeds, peers, with_auto, particles, iterations, m
                          for case in found for seed in range(1, seeds + 1)]
         cached_before += _count_cached(planners, cache, fresh)
         with progress_bar("planners", len(planners), quiet) as progress:
-            records += run_all(planners, jobs, cache, progress, fresh)
+            records += run_all(planners, jobs, cache, progress, fresh, scheduler)
     out.mkdir(parents=True, exist_ok=True)
     figures = [] if no_figures else _figures(records, out, found)
     meta = {
@@ -121,6 +127,21 @@ def bench_command(cases, dims, seeds, peers, with_auto, particles, iterations, m
     write_atomic(out / "runs.csv", _csv(records))
     click.echo(f"wrote {out / 'report.md'} ({len(records)} runs, {len(figures)} figures,"
                f" {meta['elapsed']:.1f} s)", err=True)
+
+
+def _check_scheduler(address: str) -> None:
+    """Exit 2 at once when the cluster extra is missing or the scheduler does not answer."""
+    try:
+        from distributed import Client
+    except ImportError as err:
+        raise InputError(f"--scheduler needs dask distributed ({err});"
+                         " pip install '.[cluster]'") from None
+    try:
+        with Client(address, timeout=SCHEDULER_TIMEOUT):
+            pass
+    except (OSError, TimeoutError, ValueError) as err:
+        raise InputError(f"--scheduler {address}: cannot reach the Dask scheduler"
+                         f" ({type(err).__name__}: {err})") from None
 
 
 def _parse_numbers(text: str) -> list[int]:
