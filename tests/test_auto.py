@@ -58,12 +58,38 @@ def test_no_planar_path_is_said_to_exist_none(write_scene):
     assert "no feasible path exists in the plane" in run.stderr
 
 
-def test_3d_without_a_plane_route_falls_back_to_npso_restarts(monkeypatch):
+def test_3d_without_a_plane_route_takes_the_lattice_route(monkeypatch):
+    s = parse_scenario(scene(nfz=[{"center": [50, 50, 15], "radius": 12},
+                                  {"center": [30, 25, 10], "radius": 6}]))
+    planes = plan(s)
     monkeypatch.setattr(auto, "best_plane_route", lambda scenario: None)
+    result = plan(s)
+    assert result.feasible and result.curve == "lattice"
+    assert planes.length <= result.length < 1.05 * planes.length
+    assert polyline_clearance(result.path, s.nfz_centers, s.nfz_radii) >= required_clearance(s)
+
+
+def test_3d_without_plane_or_lattice_route_falls_back_to_npso_restarts(monkeypatch):
+    import uavplan.lattice as lattice
+
+    monkeypatch.setattr(auto, "best_plane_route", lambda scenario: None)
+    monkeypatch.setattr(lattice, "lattice_route",
+                        lambda scenario, inflate: lattice.LatticeRoute(None, 1.0, "none"))
     s = parse_scenario(scene(planner={"particles": 20, "iterations": 30, "seed": 1}))
     result = plan(s)
     assert result.algorithm == "auto" and result.feasible
     assert result.curve.startswith("npso-restart-")
+
+
+def test_3d_wall_says_start_and_goal_are_apart(monkeypatch):
+    monkeypatch.setattr(auto, "FALLBACK_BUDGET", 0.0)  # one n-PSO try only
+    wall = [{"center": [x, 50, z], "radius": 8} for x in range(0, 101, 10)
+            for z in range(0, 41, 10)]
+    s = parse_scenario(scene(start=[50, 10, 15], goal=[50, 90, 15], nfz=wall,
+                             planner={"particles": 10, "iterations": 5, "seed": 1}))
+    result = plan(s, climb=False, landing=False)
+    assert not result.feasible
+    assert "start and goal lie in separate free regions" in result.reason
 
 
 @pytest.mark.parametrize("algorithm", ["npso", "auto"])

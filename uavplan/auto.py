@@ -11,10 +11,12 @@
    (:func:`scipy.optimize.minimize`, analytic gradient, vertices boxed by the bounds):
    length + a quadratic penalty on exact segment-to-centre distances below the inflated
    radius; the shortest feasible result wins.
-3. **Fallback.** When no plane holds a route (3D), or more than :data:`MAX_ROUTE_ZONES`
-   zones reach the bounds (the tangent graph grows as n^2), the paper's n-PSO is
-   restarted with fresh seeds until a feasible path appears or :data:`FALLBACK_BUDGET`
-   seconds pass (each restart is refused like ``-a npso`` when its work is too large).
+3. **Fallbacks.** When no plane holds a route (3D), a 26-connected lattice over the
+   bounds (:mod:`uavplan.lattice`, Dijkstra, then pulled taut). When that fails too, or
+   more than :data:`MAX_ROUTE_ZONES` zones reach the bounds (the tangent graph grows as
+   n^2), the paper's n-PSO is restarted with fresh seeds until a feasible path appears
+   or :data:`FALLBACK_BUDGET` seconds pass (each restart is refused like ``-a npso``
+   when its work is too large); the lattice says why there is no path when it can.
 4. **Check.** Every candidate is judged like every other plan
    (:mod:`uavplan.flyable`): its polyline must clear every zone by clearance + the
    exporter's rounding margin, exact segment distances, and stay in the bounds.
@@ -41,7 +43,7 @@ REFINE = 8  # golden-section steps on the best tilt
 POLISH = False  # polish the best plane route in 3D (L-BFGS-B): measured no gain, see README
 PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
 MAX_ROUTE_ZONES = 300  # more zones near the path than this: the n-PSO fallback at once
-FALLBACK_BUDGET = 10.0  # s of n-PSO restarts when no plane route exists
+FALLBACK_BUDGET = 5.0  # s of n-PSO restarts when no plane route exists
 _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
 
@@ -82,6 +84,13 @@ def plan_auto(scenario, progress=None):
             if POLISH:
                 candidates.append((polish(scenario, route), "polished"))
             candidates.append((route.points, "route"))
+        else:
+            from .lattice import lattice_route
+
+            grid = lattice_route(scenario, ROUTE_INFLATE)
+            if grid.points is not None:
+                candidates.append((grid.points, "lattice"))
+            reason = grid.reason
     if progress is not None:
         progress(1, 1)
     best = None
@@ -94,7 +103,7 @@ def plan_auto(scenario, progress=None):
         if clearance >= need and _inside(scenario, points):
             best = (points, length, clearance, curve)
     if best is None and not scenario.planar:
-        return _fallback(scenario, began, progress)
+        return _fallback(scenario, began, progress, reason)
     return _result(scenario, best, began, reason)
 
 
@@ -222,7 +231,7 @@ def _planar_reason(scenario) -> str:
             " the bounds (exact tangent-graph search)")
 
 
-def _fallback(scenario, began: float, progress):
+def _fallback(scenario, began: float, progress, reason: str = ""):
     """n-PSO restarts (seed, seed + 1, ...) until one is feasible or the budget is spent."""
     from .planner import plan as swarm_plan
 
@@ -236,7 +245,9 @@ def _fallback(scenario, began: float, progress):
     result.algorithm = "auto"
     result.curve = f"npso-restart-{seed - scenario.planner.seed}"
     result.wall_time = time.perf_counter() - began
-    if not result.feasible:
+    if not result.feasible and reason:
+        result.reason = f"{reason}; n-PSO restarts found none in {FALLBACK_BUDGET:g} s either"
+    elif not result.feasible:
         result.reason = ("no feasible path found: no plane through start and goal holds a"
                          f" route (or too many zones for one), and n-PSO restarts (seeds"
                          f" {scenario.planner.seed}..{seed - 1}) found none in"

@@ -32,7 +32,7 @@ BENCH_VERSION = 2  # bump when a run's meaning changes, to invalidate caches (2:
 SWARMS = ("cpso", "wpso", "npso")
 AUTO = "auto"  # the default pipeline (uavplan.auto)
 RESULT_MODULES = ("scenario.py", "spline.py", "cost.py", "pso.py", "planner.py", "bench/peers.py",
-                  "auto.py", "exact.py", "result.py")
+                  "auto.py", "exact.py", "lattice.py", "result.py")
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 PATH_POINTS = 200  # points of each run's path kept for the figures
 
