@@ -101,3 +101,19 @@ def test_cli_default_is_auto_and_npso_stays_the_papers(write_scene, tmp_path, al
     doc = json.loads(out.read_text())
     assert doc["algorithm"] == algorithm and doc["feasible"] is True
     assert len(doc["history"]["best_cost"]) == (40 if algorithm == "npso" else 0)
+
+
+def test_a_gap_narrower_than_the_route_margin_is_still_threaded():
+    # two zones 2 x (10 + 1 + 0.035) m apart: the 5 cm route margin closes the gap, the
+    # 2 cm the exporter needs does not
+    gap = 10 + 1 + 0.035
+    s = parse_scenario(scene(bounds={"min": [0, 0, 10], "max": [100, 30, 10]},
+                             start=[5, 15, 10], goal=[95, 15, 10],
+                             nfz=[{"center": [50, 15 - gap, 10], "radius": 10},
+                                  {"center": [50, 15 + gap, 10], "radius": 10},
+                                  {"center": [50, -20, 10], "radius": 30},
+                                  {"center": [50, 50, 10], "radius": 30}]))
+    assert auto.plane_route(s, inflate=auto.ROUTE_INFLATE) is None
+    result = plan(s)
+    assert result.feasible
+    assert polyline_clearance(result.path, s.nfz_centers, s.nfz_radii) >= required_clearance(s)

@@ -37,6 +37,8 @@ from .exact import PlaneRoute, plane_route
 from .flyable import check_columns, polyline_clearance, required_clearance
 
 ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
+TIGHT_INFLATE = 0.0205  # m: just above the 2 cm rounding margin, when 0.05 m finds no route
+TIGHT_BULGE = 0.0002  # m, the arcs' polygon corners outside the circle then
 POLISH_INFLATE = 0.05  # m, the polish's own target beyond the clearance
 TILTS = 12  # planes through start and goal tried in 3D (every 15 degrees)
 REFINE = 8  # golden-section steps on the best tilt
@@ -74,6 +76,8 @@ def plan_auto(scenario, progress=None):
         return _fallback(scenario, began, progress)
     if scenario.planar:
         route = plane_route(scenario, inflate=ROUTE_INFLATE)
+        if route is None:  # a gap narrower than the margin? try the exporter's own need
+            route = plane_route(scenario, inflate=TIGHT_INFLATE, max_bulge=TIGHT_BULGE)
         if route is None:
             reason = _planar_reason(scenario)
         else:
@@ -227,8 +231,8 @@ def _inside(scenario, path: np.ndarray) -> bool:
 def _planar_reason(scenario) -> str:
     """Why a planar scenario has no path (the exact graph found none)."""
     return ("no feasible path exists in the plane: the zones, inflated by the"
-            f" {scenario.clearance:g} m clearance, wall the start off from the goal within"
-            " the bounds (exact tangent-graph search)")
+            f" {scenario.clearance:g} m clearance + 2 cm rounding margin, wall the start off"
+            " from the goal within the bounds (exact tangent-graph search)")
 
 
 def _fallback(scenario, began: float, progress, reason: str = ""):
