@@ -88,15 +88,24 @@ def plan_auto(scenario, progress=None):
             if POLISH:
                 candidates.append((polish(scenario, route), "polished"))
             candidates.append((route.points, "route"))
-        else:
-            from .lattice import lattice_route
+    best = _shortest_feasible(scenario, candidates, need)
+    if best is None and not scenario.planar:  # no plane route (or none passed the check)
+        from .lattice import lattice_route
 
-            grid = lattice_route(scenario, ROUTE_INFLATE)
-            if grid.points is not None:
-                candidates.append((grid.points, "lattice"))
-            reason = grid.reason
+        grid = lattice_route(scenario, ROUTE_INFLATE)
+        reason = grid.reason
+        if grid.points is not None:
+            best = _shortest_feasible(scenario, [(grid.points, "lattice")], need)
     if progress is not None:
         progress(1, 1)
+    if best is None and not scenario.planar:
+        return _fallback(scenario, began, progress, reason)
+    return _result(scenario, best, began, reason)
+
+
+def _shortest_feasible(scenario, candidates, need: float):
+    """(points, length, clearance, curve) of the shortest candidate that clears every zone
+    by ``need`` (exact segment distances) inside the bounds, or None."""
     best = None
     for points, curve in candidates:
         length = float(path_lengths(points[None])[0])
@@ -106,9 +115,7 @@ def plan_auto(scenario, progress=None):
                                        near=need)
         if clearance >= need and _inside(scenario, points):
             best = (points, length, clearance, curve)
-    if best is None and not scenario.planar:
-        return _fallback(scenario, began, progress, reason)
-    return _result(scenario, best, began, reason)
+    return best
 
 
 def best_plane_route(scenario) -> PlaneRoute | None:
