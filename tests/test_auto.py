@@ -62,7 +62,7 @@ def test_3d_without_a_plane_route_takes_the_lattice_route(monkeypatch):
     s = parse_scenario(scene(nfz=[{"center": [50, 50, 15], "radius": 12},
                                   {"center": [30, 25, 10], "radius": 6}]))
     planes = plan(s)
-    monkeypatch.setattr(auto, "best_plane_route", lambda scenario: None)
+    monkeypatch.setattr(auto, "best_plane_route", lambda scenario, inflate: None)
     result = plan(s)
     assert result.feasible and result.curve == "lattice"
     assert planes.length <= result.length < 1.05 * planes.length
@@ -72,7 +72,7 @@ def test_3d_without_a_plane_route_takes_the_lattice_route(monkeypatch):
 def test_3d_without_plane_or_lattice_route_falls_back_to_npso_restarts(monkeypatch):
     import uavplan.lattice as lattice
 
-    monkeypatch.setattr(auto, "best_plane_route", lambda scenario: None)
+    monkeypatch.setattr(auto, "best_plane_route", lambda scenario, inflate: None)
     monkeypatch.setattr(lattice, "lattice_route",
                         lambda scenario, inflate: lattice.LatticeRoute(None, 1.0, "none"))
     s = parse_scenario(scene(planner={"particles": 20, "iterations": 30, "seed": 1}))
@@ -117,3 +117,17 @@ def test_a_gap_narrower_than_the_route_margin_is_still_threaded():
     result = plan(s)
     assert result.feasible
     assert polyline_clearance(result.path, s.nfz_centers, s.nfz_radii) >= required_clearance(s)
+
+
+@pytest.mark.parametrize("planar", [True, False])
+def test_a_start_3_cm_from_the_clearance_still_gets_a_route(planar):
+    # the start sits 3 cm outside the clearance: inside the 5 cm route margin
+    z = 10 if planar else 20
+    bounds = {"min": [0, 0, 10], "max": [100, 100, 10]} if planar else None
+    data = scene(start=[20, 50, z], goal=[90, 50, z],
+                 nfz=[{"center": [20 + 1 + 8 + 0.03, 50, z], "radius": 8}], clearance=1.0)
+    if bounds:
+        data["bounds"] = bounds
+    s = parse_scenario(data)
+    result = plan(s, climb=False, landing=False)
+    assert result.feasible and result.curve == "route"

@@ -74,8 +74,9 @@ def plan_auto(scenario, progress=None):
     reason = ""
     if len(_zones(scenario, ROUTE_INFLATE)[1]) > MAX_ROUTE_ZONES:  # tangents grow as n^2
         return _fallback(scenario, began, progress)
+    inflate = _route_inflate(scenario)
     if scenario.planar:
-        route = plane_route(scenario, inflate=ROUTE_INFLATE)
+        route = plane_route(scenario, inflate=inflate)
         if route is None:  # a gap narrower than the margin? try the exporter's own need
             route = plane_route(scenario, inflate=TIGHT_INFLATE, max_bulge=TIGHT_BULGE)
         if route is None:
@@ -83,7 +84,7 @@ def plan_auto(scenario, progress=None):
         else:
             candidates.append((route.points, "route"))
     else:
-        route = best_plane_route(scenario)
+        route = best_plane_route(scenario, inflate)
         if route is not None:
             if POLISH:
                 candidates.append((polish(scenario, route), "polished"))
@@ -92,7 +93,7 @@ def plan_auto(scenario, progress=None):
     if best is None and not scenario.planar:  # no plane route (or none passed the check)
         from .lattice import lattice_route
 
-        grid = lattice_route(scenario, ROUTE_INFLATE)
+        grid = lattice_route(scenario, inflate)
         reason = grid.reason
         if grid.points is not None:
             best = _shortest_feasible(scenario, [(grid.points, "lattice")], need)
@@ -118,7 +119,18 @@ def _shortest_feasible(scenario, candidates, need: float):
     return best
 
 
-def best_plane_route(scenario) -> PlaneRoute | None:
+def _route_inflate(scenario) -> float:
+    """:data:`ROUTE_INFLATE`, or less when start or goal is closer to a zone than the
+    clearance + that (never below :data:`TIGHT_INFLATE`): they must be outside the discs."""
+    if scenario.nfz_count == 0:
+        return ROUTE_INFLATE
+    ends = np.vstack([scenario.start, scenario.goal]).astype(float)
+    gap = np.linalg.norm(ends[:, None, :] - scenario.nfz_centers[None], axis=2)
+    spare = float((gap - scenario.nfz_radii).min()) - scenario.clearance
+    return float(np.clip(spare - 1e-3, TIGHT_INFLATE, ROUTE_INFLATE))
+
+
+def best_plane_route(scenario, inflate: float = ROUTE_INFLATE) -> PlaneRoute | None:
     """The shortest route over planes through start and goal: :data:`TILTS` tilts, then
     a golden-section search (:data:`REFINE` steps) within one step of the best."""
     routes = {}
@@ -126,7 +138,7 @@ def best_plane_route(scenario) -> PlaneRoute | None:
     def length(tilt: float) -> float:
         tilt = float(np.mod(tilt, math.pi))
         if tilt not in routes:
-            routes[tilt] = plane_route(scenario, inflate=ROUTE_INFLATE, tilt=tilt)
+            routes[tilt] = plane_route(scenario, inflate=inflate, tilt=tilt)
         route = routes[tilt]
         return math.inf if route is None else route.length
 
