@@ -35,6 +35,8 @@ from functools import cached_property
 
 import numpy as np
 
+from .zones import segment_squared_distances, surface_clearance  # noqa: F401 (re-exported)
+
 PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
 _GRID_ADVANTAGE = 64  # bin zones only if a cell lists at most 1/64 of them on average
@@ -59,6 +61,7 @@ class SwarmCost:
     bounds_min: np.ndarray  # (3,) m
     bounds_max: np.ndarray  # (3,) m
     scale: float  # beta * L0 / M, m per unit of violation
+    solids: tuple[SolidCost, ...] = ()  # cylinders and prisms (:func:`solid_costs`)
 
     def __call__(self, paths: np.ndarray) -> np.ndarray:
         """Cost (P,), metres, of ``paths`` (P, M, 3) of local ENU samples."""
@@ -72,6 +75,9 @@ class SwarmCost:
         total = np.zeros(n_paths)
         if len(self.radii):
             depth, segment = self._zone_depths(xyz, steps, lengths.ravel(), n_samples)
+            total += np.bincount(segment // n_samples, weights=depth, minlength=n_paths)
+        for solid in self.solids:  # one pass per shape type, each over all its pairs
+            depth, segment = solid.depths(xyz, steps, lengths.ravel(), n_samples)
             total += np.bincount(segment // n_samples, weights=depth, minlength=n_paths)
         extent = np.maximum(self.bounds_max - self.bounds_min, 1.0)[:, None]
         outside = np.maximum(self.bounds_min[:, None] - xyz, 0.0)
@@ -182,11 +188,12 @@ class SwarmCost:
         units of one pruning-product pair (an exact distance counts :data:`_EXACT_COST`):
         the zones the finest grid covering it lists per cell of the bounds (every list
         falls in them), else all zones."""
+        extra = sum(solid.tests_per_segment(half) for solid in self.solids)
         for grid in self._grids:
             if half <= grid.reach:  # the mean list of a cell in the bounds
                 return _EXACT_COST * len(grid.members) / grid.cells_in(self.bounds_min,
-                                                                       self.bounds_max)
-        return float(len(self.radii))
+                                                                       self.bounds_max) + extra
+        return float(len(self.radii)) + extra
 
     @property
     def _grid(self) -> ZoneGrid | None:
@@ -271,6 +278,64 @@ class ZoneGrid:
         return cls(origin, side, tuple(int(k) for k in shape), reach, starts,
                    zone[order].astype(np.intp))
 
+    @classmethod
+    def build_boxes(cls, low, high, bounds_min, bounds_max, side: float | None = None
+                    ) -> ZoneGrid | None:
+        """The grid for solids held by boxes ``low``..``high`` (n, 3), or None: a solid is
+        listed in every cell whose box comes within ``reach`` of its box (the Euclidean
+        gap), so a segment of half length <= reach with its midpoint in the cell can
+        touch only listed solids. Otherwise as :meth:`build`."""
+        n = len(low)
+        if n < _GRID_ADVANTAGE:
+            return None
+        extent = np.maximum(np.asarray(bounds_max, float) - bounds_min, 0.0)
+        inner = max(float(extent[0] * extent[1]), 1e-9)
+        apron = _GRID_APRON * extent
+        extent = extent + 2 * apron
+        origin = np.asarray(bounds_min, float) - apron
+        top = origin + extent
+        low = np.minimum(np.maximum(low, origin), np.maximum(high, origin))  # no infinities
+        high = np.maximum(np.minimum(high, top), low)
+        if side is None:
+            size = np.median(0.5 * (high - low).max(axis=1))
+            side = max(0.5 * float(np.sqrt(inner / n)), float(size),
+                       float(extent.max()) / _GRID_MAX_CELLS,
+                       float(np.prod(np.maximum(extent, 1e-9))) ** (1 / 3) / _GRID_MAX_TOTAL
+                       ** (1 / 3))
+        while True:
+            if side > float(extent.max()):
+                return None
+            shape = np.maximum(np.ceil(extent / side), 1).astype(np.intp)
+            reach = 0.5 * side
+            span = reach + _PRUNE_SLACK
+            first = np.clip(np.floor((low - span - origin) / side), 0, shape - 1)
+            last = np.clip(np.floor((high + span - origin) / side), 0, shape - 1)
+            size = (last - first + 1).astype(np.intp)
+            total = size.prod(axis=1)
+            if total.sum() <= _GRID_MAX_ENTRIES:
+                break
+            side *= _GRID_GROWTH
+        first = first.astype(np.intp)
+        zone = np.repeat(np.arange(n), total)
+        offset = np.arange(len(zone)) - np.repeat(np.cumsum(total) - total, total)
+        iz = first[zone, 2] + offset % size[zone, 2]
+        offset //= size[zone, 2]
+        iy = first[zone, 1] + offset % size[zone, 1]
+        ix = first[zone, 0] + offset // size[zone, 1]
+        cell_low = origin + side * np.column_stack([ix, iy, iz])
+        gap = np.maximum(cell_low - high[zone], 0.0)
+        gap += np.maximum(low[zone] - (cell_low + side), 0.0)
+        near = np.einsum("ij,ij->i", gap, gap) <= span * span
+        cell = (ix[near] * shape[1] + iy[near]) * shape[2] + iz[near]
+        zone = zone[near]
+        counts = np.bincount(cell, minlength=int(shape.prod()))
+        if counts.mean() * _GRID_ADVANTAGE > n:
+            return None
+        order = np.argsort(cell, kind="stable")
+        starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
+        return cls(origin, side, tuple(int(k) for k in shape), reach, starts,
+                   zone[order].astype(np.intp))
+
     def cells_in(self, low: np.ndarray, high: np.ndarray) -> int:
         """How many cells overlap the box ``low``..``high`` (m)."""
         first = np.floor((np.asarray(low, float) - self.origin) / self.cell)
@@ -297,6 +362,117 @@ class ZoneGrid:
         return (index[0] * self.shape[1] + index[1]) * self.shape[2] + index[2], fits
 
 
+@dataclass(frozen=True, eq=False)
+class SolidCost:
+    """The depth penalty of one shape type other than spheres (cylinders or prisms).
+
+    For segment j and solid i, with c_ij the exact signed clearance of the segment
+    (:meth:`uavplan.zones.Cylinders.pair_clearance`: the 3D distance to the solid, minus
+    the depth of its deeper end when it enters), the depth ratio is
+    ``max(0, I - c_ij) / (s_i + I)``, I = clearance + planning margin and s_i the
+    solid's size (cylinder radius; prism: radius of a disc of its area) — for a sphere
+    of radius s_i this is exactly the sphere's ``max(0, 1 - d_ij / R_i)``. Candidate
+    pairs come from grids of cubes listing every solid whose inflated box comes within
+    half a cell of the cell (exact: a listed cell covers every segment that may touch),
+    as for spheres.
+    """
+
+    shape: object  # uavplan.zones.Cylinders or Prisms, only the solids near the bounds
+    inflate: float  # I, m
+    bounds_min: np.ndarray
+    bounds_max: np.ndarray
+
+    @cached_property
+    def _scale(self) -> np.ndarray:
+        return self.shape.sizes() + self.inflate
+
+    @cached_property
+    def _boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        low, high = self.shape.boxes()
+        return low - self.inflate, high + self.inflate
+
+    @cached_property
+    def _grids(self) -> list[ZoneGrid]:
+        grids: list[ZoneGrid] = []
+        low, high = self._boxes
+        grid = ZoneGrid.build_boxes(low, high, self.bounds_min, self.bounds_max)
+        while grid is not None:
+            grids.append(grid)
+            grid = ZoneGrid.build_boxes(low, high, self.bounds_min, self.bounds_max,
+                                        side=grid.cell * _GRID_GROWTH)
+        return grids
+
+    def depths(self, xyz, steps, lengths, n_samples) -> tuple[np.ndarray, np.ndarray]:
+        """Depth ratios and flat segment indices of the pairs that may touch."""
+        mid = xyz[:, :-1] + 0.5 * steps
+        mid[:, n_samples - 1 :: n_samples] = np.nan
+        segment, zone = self._candidates(mid, 0.5 * lengths[:-1])
+        if not len(segment):
+            return np.zeros(0), segment
+        a = xyz[:, segment].T
+        b = a + steps[:, segment].T
+        clear = self.shape.pair_clearance(a, b, zone)
+        return np.maximum(self.inflate - clear, 0.0) / self._scale[zone], segment
+
+    def _candidates(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
+        remaining = np.flatnonzero(~np.isnan(mid[0]))
+        segments, zones = [], []
+        for grid in self._grids:
+            cell, fits = grid.locate(mid[:, remaining], half[remaining])
+            which, zone = grid.listed(cell[fits])
+            segments.append(remaining[fits][which])
+            zones.append(zone)
+            remaining = remaining[~fits]
+            if len(remaining) == 0:
+                break
+        if len(remaining):
+            seg, zone = self._reaching(mid[:, remaining], half[remaining])
+            segments.append(remaining[seg])
+            zones.append(zone)
+        if not segments:
+            return np.zeros(0, np.intp), np.zeros(0, np.intp)
+        return np.concatenate(segments), np.concatenate(zones)
+
+    def _reaching(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
+        """(segment, zone) pairs whose midpoint is within half its length of an inflated box."""
+        low, high = self._boxes
+        segments, zones = [], []
+        rows = max(1, _PAIR_CHUNK // max(len(low), 1))
+        for first in range(0, mid.shape[1], rows):
+            m = mid[:, first:first + rows].T[:, None, :]
+            gap = np.maximum(low[None] - m, 0.0) + np.maximum(m - high[None], 0.0)
+            reach = half[first:first + rows, None] + _PRUNE_SLACK
+            seg, zone = np.nonzero(np.einsum("ijk,ijk->ij", gap, gap) <= reach * reach)
+            segments.append(seg + first)
+            zones.append(zone)
+        return np.concatenate(segments), np.concatenate(zones)
+
+    def tests_per_segment(self, half: float) -> float:
+        for grid in self._grids:
+            if half <= grid.reach:
+                return 4 * _EXACT_COST * len(grid.members) / grid.cells_in(self.bounds_min,
+                                                                           self.bounds_max)
+        return 4.0 * len(self._scale)
+
+
+def solid_costs(zones, inflate: float, bounds_min: np.ndarray, bounds_max: np.ndarray
+                ) -> tuple[SolidCost, ...]:
+    """A :class:`SolidCost` per non-sphere shape type with solids whose box, grown by
+    ``inflate``, reaches the bounds box (the others cannot be near a path in the bounds)."""
+    out = []
+    for shape in (zones.cylinders, zones.prisms):
+        if not len(shape.index):
+            continue
+        low, high = shape.boxes()
+        gap = np.maximum(np.asarray(bounds_min) - high, 0.0) + np.maximum(
+            low - np.asarray(bounds_max), 0.0)
+        near = np.einsum("ij,ij->i", gap, gap) < inflate * inflate
+        if near.any():
+            out.append(SolidCost(shape.take(near), inflate, np.asarray(bounds_min, float),
+                                 np.asarray(bounds_max, float)))
+    return tuple(out)
+
+
 def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Samples (3, P*M) axis-major, steps (3, P*M - 1) and step lengths (P, M), metres.
 
@@ -316,56 +492,3 @@ def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def path_lengths(paths: np.ndarray) -> np.ndarray:
     """Polyline length (P,) in metres of ``paths`` (P, M, 3) (eq. 4)."""
     return np.sqrt((np.diff(paths, axis=1) ** 2).sum(axis=2)).sum(axis=1)
-
-
-def segment_squared_distances(a: np.ndarray, b: np.ndarray, centers: np.ndarray) -> np.ndarray:
-    """Squared distances (N, n), m^2, from centres (n, 3) to segments a->b (N, 3 each).
-
-    Numerically robust at any offset from the origin: the nearest point's offset
-    ``(c - a) - t (b - a)`` is formed per axis before squaring, so the error is a
-    few ulps of the distance and the segment length (1e-11 m at 100 km), not of
-    the coordinates squared. Only the parameter ``t`` (clamped to [0, 1]) comes
-    from a matrix product; an error in ``t`` moves the nearest point along the
-    segment, where the distance is stationary.
-    """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    centers = np.asarray(centers, dtype=float)
-    n_seg, n_zone = len(a), len(centers)
-    out = np.empty((n_seg, n_zone))
-    if n_seg == 0 or n_zone == 0:
-        return out
-    d = b - a
-    dd = np.einsum("ij,ij->i", d, d)
-    inverse = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0.0)  # a point: t = 0
-    rows = max(1, _PAIR_CHUNK // n_zone)
-    for first in range(0, n_seg, rows):
-        part = slice(first, first + rows)
-        t = centers @ d[part].T  # (n, k): c . d
-        t = t.T - np.einsum("ij,ij->i", a[part], d[part])[:, None]  # (k, n): (c - a) . d
-        t *= inverse[part, None]
-        np.clip(t, 0.0, 1.0, out=t)
-        total = out[part]
-        for axis in range(3):
-            offset = centers[None, :, axis] - a[part, axis, None]
-            offset -= t * d[part, axis, None]
-            offset *= offset
-            if axis == 0:
-                total[...] = offset
-            else:
-                total += offset
-    return out
-
-
-def surface_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:
-    """Smallest distance (m) from ``points`` (N, 3) to any sphere surface; inf if none.
-
-    Negative when a point is inside a sphere.
-    """
-    if len(radii) == 0:
-        return float("inf")
-    best = np.inf
-    for chunk in np.array_split(points, max(1, len(points) * len(radii) // 500_000)):
-        diff = chunk[:, None, :] - centers[None, :, :]
-        best = min(best, float((np.sqrt((diff**2).sum(axis=2)) - radii).min()))
-    return best

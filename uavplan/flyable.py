@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
-from .cost import segment_squared_distances
 from .errors import InputError
 from .scenario import Scenario
+from .zones import segment_squared_distances
 
 ROUNDING_MARGIN = 0.02  # m: 1e-7 degree is <= 1.1 cm; rounding moves a point <= 0.8 cm
 _NUMERIC_SLACK = 1e-6  # m: the planner asks this much more than the exporter's test
@@ -94,8 +94,7 @@ def check_columns(scenario: Scenario, climb: bool = True, landing: bool = True) 
         legs.append(("the landing descent at the goal", *landing_column(scenario)))
     need = scenario.clearance + ROUNDING_MARGIN
     for name, a, b in legs:
-        gap = np.sqrt(segment_squared_distances(a[None], b[None], scenario.nfz_centers))[0]
-        gap -= scenario.nfz_radii
+        gap = scenario.zones.clearance(a[None], b[None])[0]
         zone = int(np.argmin(gap))
         if gap[zone] < need + _NUMERIC_SLACK:
             column = a if a[2] < b[2] else b

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths
+from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths, solid_costs
 from .errors import InputError
-from .flyable import check_columns, polyline_clearance, required_clearance
+from .flyable import check_columns, required_clearance
 from .pso import VARIANTS, Progress, optimise
 from .result import PlanResult
 from .scenario import Scenario
@@ -98,6 +98,8 @@ def build_problem(scenario: Scenario, handles: int, samples: int) -> PathProblem
         bounds_min=scenario.bounds_min,
         bounds_max=scenario.bounds_max,
         scale=PENALTY_WEIGHT * max(straight, 1.0) / samples,
+        solids=solid_costs(scenario.zones, scenario.clearance + PLANNING_MARGIN,
+                           scenario.bounds_min, scenario.bounds_max),
     )
     return PathProblem(
         scenario=scenario,
@@ -113,6 +115,9 @@ def default_samples(scenario: Scenario) -> int:
     """M: enough samples that no inflated zone fits between two (at least 50, at most 400)."""
     straight = float(np.linalg.norm(scenario.goal - scenario.start))
     _, radii = _relevant_zones(scenario)
+    inflate = scenario.clearance + PLANNING_MARGIN
+    for solid in solid_costs(scenario.zones, inflate, scenario.bounds_min, scenario.bounds_max):
+        radii = np.concatenate([radii, solid.shape.sizes() + inflate])
     if len(radii) == 0:
         return 50
     spacing = float(radii.min())  # a gap of one radius cannot skip a zone
@@ -269,7 +274,7 @@ def _final_path(
     first = None
     for curve in CURVES:
         path = makers[curve]()
-        clearance = polyline_clearance(path, scenario.nfz_centers, scenario.nfz_radii, near=need)
+        clearance = scenario.zones.polyline_clearance(path, near=need)
         feasible = clearance >= need and _inside(scenario, path)
         if feasible:
             return path, curve, clearance, True
@@ -284,10 +289,11 @@ def _inside(scenario: Scenario, path: np.ndarray) -> bool:
 
 
 def _relevant_zones(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Zones (centres, inflated radii R = radius + clearance + planning margin) that reach
+    """Spheres (centres, inflated radii R = radius + clearance + planning margin) that reach
     into the bounds box (or the plane): the cost's own inflation, so no zone it would
-    penalise is dropped."""
-    radii = scenario.nfz_radii + scenario.clearance + PLANNING_MARGIN
-    nearest = np.clip(scenario.nfz_centers, scenario.bounds_min, scenario.bounds_max)
-    reach = np.linalg.norm(scenario.nfz_centers - nearest, axis=1) < radii
-    return scenario.nfz_centers[reach], radii[reach]
+    penalise is dropped. Other solids: :func:`uavplan.cost.solid_costs`."""
+    spheres = scenario.zones.spheres
+    radii = spheres.radii + scenario.clearance + PLANNING_MARGIN
+    nearest = np.clip(spheres.centers, scenario.bounds_min, scenario.bounds_max)
+    reach = np.linalg.norm(spheres.centers - nearest, axis=1) < radii
+    return spheres.centers[reach], radii[reach]

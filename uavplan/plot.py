@@ -32,12 +32,18 @@ def pyplot() -> Any:
 
 
 def draw_top_view(ax: Any, result: PlanResult) -> None:
-    """Path, handles, start, goal and NFZ footprints (widest section) in x/y, m."""
+    """Path, handles, start, goal and NFZ footprints (a sphere's widest section, a
+    cylinder's circle, a prism's polygon) with the clearance dotted, in x/y, m."""
     s = result.scenario
-    for center, radius in zip(s.nfz_centers, s.nfz_radii, strict=True):
-        ax.add_patch(_circle(center[:2], radius, alpha=0.35))
-        if s.clearance:
-            ax.add_patch(_circle(center[:2], radius + s.clearance, fill=False, ls=":"))
+    for kind, outline in zip(s.zones.kind, s.zones.outlines(), strict=True):
+        ax.add_patch(_polygon(outline, alpha=0.35 if kind == "sphere" else 0.5))
+    for shape in (s.zones.spheres, s.zones.cylinders):
+        for center, radius in zip(shape.centers, shape.radii, strict=True):
+            if s.clearance:
+                ax.add_patch(_circle(center[:2], radius + s.clearance, fill=False, ls=":"))
+    if s.clearance:
+        for outline in s.zones.prisms.outlines():
+            ax.add_patch(_polygon(_offset(outline, s.clearance), fill=False, ls=":"))
     ax.plot(result.path[:, 0], result.path[:, 1], "b-", lw=1.5, label=f"{result.algorithm} path")
     ax.plot(result.handles[:, 0], result.handles[:, 1], "k+", label="handles")
     ax.plot(*s.start[:2], "go", label="start")
@@ -57,6 +63,7 @@ def draw_profile(ax: Any, result: PlanResult) -> None:
     ax.plot(flown, result.path[:, 2], "b-")
     ax.axhline(s.bounds_min[2], color="0.5", ls="--")
     ax.axhline(s.bounds_max[2], color="0.5", ls="--")
+    _draw_zone_heights(ax, result, flown)
     ax.set_xlabel("distance flown (m)")
     ax.set_ylabel("altitude z (m)")
 
@@ -87,3 +94,37 @@ def _circle(center: np.ndarray, radius: float, **style: Any) -> Any:
     from matplotlib.patches import Circle
 
     return Circle(tuple(center), radius, color="tab:red", **style)
+
+
+def _polygon(outline: np.ndarray, **style: Any) -> Any:
+    from matplotlib.patches import Polygon
+
+    return Polygon(np.asarray(outline), closed=True, color="tab:red", **style)
+
+
+def _offset(outline: np.ndarray, distance: float) -> np.ndarray:
+    """The polygon grown by ``distance`` (m): shapely's buffer (round joins) when it is
+    installed, else the outline itself."""
+    try:
+        import shapely
+    except ImportError:
+        return outline
+    grown = shapely.Polygon(outline).buffer(distance)
+    return np.asarray(grown.exterior.coords)
+
+
+def _draw_zone_heights(ax: Any, result: PlanResult, flown: np.ndarray) -> None:
+    """Shade, along the distance flown, the heights of every zone the path passes over or
+    under (its floor to its ceiling, clipped to the plot)."""
+    zones = result.scenario.zones
+    path = result.path
+    if zones.count == 0 or len(path) < 2:
+        return
+    gap = zones.footprint_gap(path[:-1], path[1:])  # (segments, zones)
+    limits = zones.limits()
+    top = float(result.scenario.bounds_max[2]) + 10.0
+    for zone in np.flatnonzero((gap < 0).any(axis=0)):
+        over = gap[:, zone] < 0
+        low, high = limits[zone, 0], min(limits[zone, 1], top)
+        ax.fill_between(flown[1:], low, high, where=over, color="tab:red", alpha=0.25,
+                        step="pre", lw=0)

@@ -9,12 +9,20 @@ z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
       "bounds": {"min": [0, 0, 0], "max": [400, 400, 80]},
       "start": [20, 20, 10],
       "goal": [380, 370, 20],
-      "nfz": [{"center": [150, 160, 20], "radius": 25}],
+      "nfz": [{"center": [150, 160, 20], "radius": 25},
+              {"shape": "cylinder", "center": [250, 100], "radius": 20, "ceiling": 60},
+              {"shape": "prism", "polygon": [[50, 300], [120, 300], [90, 360]],
+               "floor": 0, "ceiling": 45}],
       "clearance": 2.0,
       "planner": {"algorithm": "npso", "particles": 100, "iterations": 100}
     }
 
-``clearance`` (m, default 0) is the margin the path keeps from every NFZ surface.
+``nfz`` are solids (:mod:`uavplan.zones`): spheres (``center`` [x, y, z], ``radius``;
+``"shape": "sphere"`` optional), vertical cylinders (``"shape": "cylinder"``, ``center``
+[x, y], ``radius``, ``floor`` default 0, ``ceiling`` default unlimited) and polygon prisms
+(``"shape": "prism"``, ``polygon`` [[x, y], ...]: simple, >= 3 vertices, either
+orientation, closed or not; ``floor``, ``ceiling`` as for cylinders).
+``clearance`` (m, default 0) is the 3D distance the path keeps from every solid.
 ``planner`` is optional; its keys are those of :class:`PlannerSettings`. When
 ``bounds.min[2] == bounds.max[2]`` the scenario is planar and planned in 2D at
 that altitude. Every fault raises :class:`~uavplan.errors.ScenarioError` whose
@@ -36,12 +44,14 @@ import numpy as np
 from .errors import ScenarioError
 from .fileio import read_input
 from .jsonfields import FieldReader, kind, shown
+from .zones import Cylinders, Prisms, Spheres, Zones
 
 PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
 ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.auto)
 
 MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
 MAX_LENGTH = 1e6  # m: NFZ radius and clearance
+MAX_POLYGON_VERTICES = 2_000  # per prism (the simplicity test compares every edge pair)
 ALTITUDE_RANGE = (-500.0, 10_000.0)  # m AMSL: origin.alt (Dead Sea shore to 10 km)
 # Largest planner settings accepted. They bound memory (the swarm evaluates
 # particles x samples path segments at once, ~1 KB each with the zone tests) and
@@ -84,11 +94,20 @@ class Scenario:
     bounds_max: np.ndarray  # (3,)
     start: np.ndarray  # (3,)
     goal: np.ndarray  # (3,)
+    # Zone i's sphere, or for a cylinder or prism a sphere holding the part of it that is
+    # nearest to the bounds' heights: conservative stand-ins for sphere-only code. The
+    # exact solids are ``zones``.
     nfz_centers: np.ndarray  # (n, 3)
     nfz_radii: np.ndarray  # (n,)
     clearance: float = 0.0
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     source: str = "<scenario>"
+    zones: Zones | None = None  # the exact solids (None: the spheres above)
+
+    def __post_init__(self) -> None:
+        if self.zones is None:
+            object.__setattr__(self, "zones", Zones.from_spheres(self.nfz_centers,
+                                                                 self.nfz_radii))
 
     @property
     def planar(self) -> bool:
@@ -107,10 +126,7 @@ class Scenario:
             "bounds": {"min": self.bounds_min.tolist(), "max": self.bounds_max.tolist()},
             "start": self.start.tolist(),
             "goal": self.goal.tolist(),
-            "nfz": [
-                {"center": c.tolist(), "radius": float(r)}
-                for c, r in zip(self.nfz_centers, self.nfz_radii, strict=True)
-            ],
+            "nfz": self.zones.to_dicts(),
             "clearance": self.clearance,
             "planner": {
                 f.name: getattr(self.planner, f.name)
@@ -178,29 +194,21 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     nfz = data.get("nfz", [])
     if not isinstance(nfz, list):
         v.fail("nfz", f"expected a list, got {kind(nfz)}")
-    centers = np.zeros((len(nfz), 3))
-    radii = np.zeros(len(nfz))
-    for i, zone in enumerate(nfz):
-        where = f"nfz[{i}]"
-        zone = v.obj(zone, where, required=("center", "radius"), allowed=())
-        centers[i] = v.vec3(zone["center"], f"{where}.center")
-        radii[i] = v.number(zone["radius"], f"{where}.radius")
-        if radii[i] <= 0:
-            v.fail(f"{where}.radius", f"must be > 0 m (got {radii[i]:g})")
-        v.bounded(radii[i], f"{where}.radius", 0.0, MAX_LENGTH, "radius (m)")
+    zones = parse_zones(v, nfz, "nfz")
+    centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
 
     points = {}
     for key in ("start", "goal"):
         p = v.vec3(data[key], key)
         if np.any(p < bmin) or np.any(p > bmax):
             v.fail(key, f"{_fmt(p)} is outside the bounds {_fmt(bmin)}..{_fmt(bmax)}")
-        if len(radii):
-            gap = np.linalg.norm(centers - p, axis=1) - radii - clearance
+        if zones.count:
+            gap = zones.clearance(p[None], p[None])[0] - clearance
             worst = int(np.argmin(gap))
             if gap[worst] < 0:
                 v.fail(
                     key,
-                    f"{_fmt(p)} is inside nfz[{worst}] (radius {radii[worst]:g} m"
+                    f"{_fmt(p)} is inside nfz[{worst}] ({_describe(zones, worst)}"
                     f" + clearance {clearance:g} m)",
                 )
         points[key] = p
@@ -224,7 +232,156 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         clearance=clearance,
         planner=settings,
         source=source,
+        zones=zones,
     )
+
+
+_SHAPE_KEYS = {
+    "sphere": (("center", "radius"), ("shape",)),
+    "cylinder": (("shape", "center", "radius"), ("floor", "ceiling")),
+    "prism": (("shape", "polygon"), ("floor", "ceiling")),
+}
+
+
+def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
+    """Validate zone dicts (the ``nfz`` list) into :class:`~uavplan.zones.Zones`."""
+    spheres: tuple[list, list, list] = ([], [], [])
+    cylinders: tuple[list, list, list, list, list] = ([], [], [], [], [])
+    prisms: tuple[list, list, list, list] = ([], [], [], [])
+    for i, zone in enumerate(entries):
+        at = f"{where}[{i}]"
+        shape = zone.get("shape", "sphere") if isinstance(zone, dict) else "sphere"
+        if shape not in _SHAPE_KEYS:
+            v.fail(f"{at}.shape", f"unknown shape {shown(str(shape))!r} (choose sphere,"
+                   " cylinder, prism)" if isinstance(shape, str) else
+                   f"expected a string, got {kind(shape)}")
+        required, optional = _SHAPE_KEYS[shape]
+        zone = v.obj(zone, at, required=required, allowed=optional)
+        if shape == "sphere":
+            spheres[0].append(i)
+            spheres[1].append(_vec(v, zone["center"], f"{at}.center", 3))
+            spheres[2].append(_radius(v, zone["radius"], f"{at}.radius"))
+            continue
+        floor = _height(v, zone.get("floor", 0.0), f"{at}.floor")
+        ceiling = (float("inf") if "ceiling" not in zone
+                   else _height(v, zone["ceiling"], f"{at}.ceiling"))
+        if not floor < ceiling:
+            v.fail(f"{at}.ceiling", f"must be above the floor ({ceiling:g} m <= {floor:g} m)")
+        if shape == "cylinder":
+            for column, value in zip(cylinders, (i, _vec(v, zone["center"], f"{at}.center", 2),
+                                                 _radius(v, zone["radius"], f"{at}.radius"),
+                                                 floor, ceiling), strict=True):
+                column.append(value)
+        else:
+            for column, value in zip(prisms, (i, polygon(v, zone["polygon"], f"{at}.polygon"),
+                                              floor, ceiling), strict=True):
+                column.append(value)
+    return Zones(
+        Spheres(np.array(spheres[0], np.intp), np.array(spheres[1], float).reshape(-1, 3),
+                np.array(spheres[2], float)),
+        Cylinders(np.array(cylinders[0], np.intp), np.array(cylinders[1], float).reshape(-1, 2),
+                  *(np.array(c, float) for c in cylinders[2:])),
+        Prisms.from_polygons(prisms[0], prisms[1], prisms[2], prisms[3]),
+    )
+
+
+def _vec(v: FieldReader, value: Any, where: str, count: int) -> np.ndarray:
+    xyz = np.array(v.numbers(value, where, count, finite=True))
+    for axis, x in enumerate(xyz):
+        if abs(x) > MAX_COORDINATE:
+            v.fail(f"{where}[{axis}]", f"{x:g} m is outside [-{MAX_COORDINATE:g},"
+                   f" {MAX_COORDINATE:g}] m")
+    return xyz
+
+
+def _radius(v: FieldReader, value: Any, where: str) -> float:
+    r = v.number(value, where, finite=True)
+    if r <= 0:
+        v.fail(where, f"must be > 0 m (got {r:g})")
+    v.bounded(r, where, 0.0, MAX_LENGTH, "radius (m)")
+    return r
+
+
+def _height(v: FieldReader, value: Any, where: str) -> float:
+    z = v.number(value, where, finite=True)
+    v.bounded(z, where, -MAX_COORDINATE, MAX_COORDINATE, "height (m)")
+    return z
+
+
+def polygon(v: FieldReader, value: Any, where: str) -> np.ndarray:
+    """A simple polygon's vertices (n, 2), counter-clockwise, not closed.
+
+    Accepts either orientation and a closing vertex equal to the first; repeated
+    consecutive vertices are merged. Fewer than 3 vertices, zero area and
+    self-intersection fail, naming ``where``.
+    """
+    if not isinstance(value, list):
+        v.fail(where, f"expected a list of [x, y] vertices, got {kind(value)}")
+    if len(value) > MAX_POLYGON_VERTICES + 1:
+        v.fail(where, f"{len(value)} vertices, more than the largest accepted,"
+               f" {MAX_POLYGON_VERTICES:,}")
+    points = np.array([_vec(v, p, f"{where}[{k}]", 2) for k, p in enumerate(value)]
+                      ).reshape(-1, 2)
+    if len(points):
+        keep = np.ones(len(points), bool)
+        keep[1:] = np.any(points[1:] != points[:-1], axis=1)
+        points = points[keep]
+    if len(points) > 1 and np.all(points[0] == points[-1]):
+        points = points[:-1]
+    if len(points) < 3:
+        v.fail(where, f"a polygon needs at least 3 distinct vertices (got {len(points)})")
+    nxt = np.roll(points, -1, axis=0)
+    area = 0.5 * float(np.sum(points[:, 0] * nxt[:, 1] - nxt[:, 0] * points[:, 1]))
+    crossing = _self_intersection(points)
+    if crossing is not None:
+        j, k = crossing
+        v.fail(where, f"the polygon intersects itself (edge {j} meets edge {k}):"
+               " a zone must be a simple polygon")
+    if area == 0.0:
+        v.fail(where, "the polygon has no area (its vertices are collinear)")
+    return points if area > 0 else points[::-1].copy()
+
+
+def _self_intersection(points: np.ndarray) -> tuple[int, int] | None:
+    """The first pair of non-adjacent edges that meet (touching counts), or None."""
+    n = len(points)
+    a, b = points, np.roll(points, -1, axis=0)
+    j, k = np.triu_indices(n, 1)
+    adjacent = (k == j + 1) | ((j == 0) & (k == n - 1))
+    j, k = j[~adjacent], k[~adjacent]
+
+    def orient(p, q, r):
+        return np.sign((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1])
+                       - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]))
+
+    def on(p, q, r):  # r collinear with p-q: within its box
+        low, high = np.minimum(p, q), np.maximum(p, q)
+        return np.all((low <= r) & (r <= high), axis=1)
+
+    for first in range(0, len(j), 1 << 20):
+        jj, kk = j[first:first + (1 << 20)], k[first:first + (1 << 20)]
+        p1, q1, p2, q2 = a[jj], b[jj], a[kk], b[kk]
+        o1, o2, o3, o4 = orient(p1, q1, p2), orient(p1, q1, q2), orient(p2, q2, p1), \
+            orient(p2, q2, q1)
+        meet = (o1 * o2 < 0) & (o3 * o4 < 0)
+        meet |= (o1 == 0) & on(p1, q1, p2)
+        meet |= (o2 == 0) & on(p1, q1, q2)
+        meet |= (o3 == 0) & on(p2, q2, p1)
+        meet |= (o4 == 0) & on(p2, q2, q1)
+        hit = np.flatnonzero(meet)
+        if len(hit):
+            return int(jj[hit[0]]), int(kk[hit[0]])
+    return None
+
+
+def _describe(zones: Zones, i: int) -> str:
+    """``radius 25 m`` for a sphere or cylinder, ``prism`` for a prism."""
+    kind_i = zones.kind[i]
+    if kind_i == "sphere":
+        return f"radius {zones.spheres.radii[zones.spheres.index == i][0]:g} m"
+    if kind_i == "cylinder":
+        return f"cylinder, radius {zones.cylinders.radii[zones.cylinders.index == i][0]:g} m"
+    return "prism"
 
 
 def _check_planner(settings: PlannerSettings, source: str) -> None:

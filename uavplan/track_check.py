@@ -43,12 +43,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cost import segment_squared_distances
 from .errors import InputError
 from .flightlog import Track
 from .geodesy import geodetic2local
 from .mission.safety import CLEARANCE_SLACK
 from .scenario import Scenario
+from .zones import segment_squared_distances
 
 ALTITUDES = ("amsl", "relative")
 AIRBORNE_HEIGHT = 0.5  # m above the start ground: lower samples are on the ground
@@ -172,15 +172,17 @@ def zone_clearance(a: np.ndarray, b: np.ndarray, scenario: Scenario,
     (default all). A segment with ``a == b`` is a point. The one place zone geometry
     enters this module.
     """
-    centers, radii = scenario.nfz_centers, scenario.nfz_radii
+    model = scenario.zones
     if zones is not None:
-        centers, radii = centers[zones], radii[zones]
-    out = np.empty((len(a), len(radii)))
-    rows = max(1, _CHUNK // max(1, len(radii)))
+        keep = np.zeros(model.count, bool)
+        keep[zones] = True
+        model = model.take(keep)
+        order = np.argsort(np.argsort(zones))  # zones may come in any order
+    out = np.empty((len(a), model.count))
+    rows = max(1, _CHUNK // max(1, model.count))
     for i in range(0, len(a), rows):
-        out[i:i + rows] = np.sqrt(segment_squared_distances(a[i:i + rows], b[i:i + rows],
-                                                            centers)) - radii
-    return out
+        out[i:i + rows] = model.clearance(a[i:i + rows], b[i:i + rows])
+    return out if zones is None else out[:, order]
 
 
 def local_track(track: Track, scenario: Scenario, altitude: str = "amsl",

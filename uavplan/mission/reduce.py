@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cost import segment_squared_distances
 from ..errors import UnsafeMissionError
 from ..scenario import Scenario
 
@@ -83,13 +82,15 @@ def _clear(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float) -
     """
     if scenario.nfz_count == 0 or len(ends) == 0:
         return np.ones(len(ends), dtype=bool)
-    reach = scenario.nfz_radii + scenario.clearance + margin
+    reach = scenario.clearance + margin
     low, high = np.minimum(a, ends.min(axis=0)), np.maximum(a, ends.max(axis=0))
-    gap = np.maximum(low - scenario.nfz_centers, 0.0) + np.maximum(scenario.nfz_centers - high, 0.0)
-    near = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) < reach**2 * (1 + 1e-9) + 1e-9)
+    zone_low, zone_high = scenario.zones.boxes()  # boxes hold the solids
+    gap = np.maximum(low - zone_high, 0.0) + np.maximum(zone_low - high, 0.0)
+    near = np.einsum("ij,ij->i", gap, gap) < reach**2 * (1 + 1e-9) + 1e-9
+    if not near.any():
+        return np.ones(len(ends), dtype=bool)
     starts = np.broadcast_to(a, ends.shape)
-    dist = np.sqrt(segment_squared_distances(starts, ends, scenario.nfz_centers[near]))
-    return np.all(dist >= reach[near], axis=1)
+    return np.all(scenario.zones.take(near).clearance(starts, ends) >= reach, axis=1)
 
 
 def _inside(points: np.ndarray, scenario: Scenario) -> np.ndarray:

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from ..cost import segment_squared_distances
 from ..errors import InputError, UnsafeMissionError
 from ..geodesy import geodetic2local
 from ..scenario import Scenario
@@ -218,7 +217,7 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
     clearance = np.full(n_legs, np.inf)
     nearest = np.full(n_legs, -1)
     if scenario.nfz_count and n_legs:
-        gap = np.sqrt(segment_squared_distances(a, b, scenario.nfz_centers)) - scenario.nfz_radii
+        gap = scenario.zones.clearance(a, b)
         nearest = np.argmin(gap, axis=1)
         clearance = gap[np.arange(n_legs), nearest]
         for k, zone in zip(*np.nonzero(gap < scenario.clearance - CLEARANCE_SLACK), strict=True):
@@ -258,15 +257,17 @@ def _return_note(route: FlownRoute, scenario: Scenario) -> str:
             " return altitude (RTL_ALT / RTL_RETURN_ALT), not checked")
     if scenario.nfz_count == 0:
         return note
-    flat = route.points[[-1, 0]] * [1.0, 1.0, 0.0]
-    centers = scenario.nfz_centers * [1.0, 1.0, 0.0]
-    reach = scenario.nfz_radii + scenario.clearance
-    crossed = np.nonzero(
-        np.sqrt(segment_squared_distances(flat[:1], flat[1:], centers))[0] < reach
-    )[0]
+    line = route.points[[-1, 0]]
+    gap = scenario.zones.footprint_gap(line[:1], line[1:])[0]
+    crossed = np.nonzero(gap < scenario.clearance)[0]
     if len(crossed) == 0:
         return note + "; its line home crosses no NFZ footprint"
-    top = float(np.max(scenario.nfz_centers[crossed, 2] + reach[crossed]) - route.points[0, 2])
+    tops = scenario.zones.limits()[crossed, 1] + scenario.clearance
+    if not np.all(np.isfinite(tops)):
+        zones = ", ".join(f"nfz[{i}]" for i in crossed)
+        return note + (f"; its line home passes {zones}, one without a ceiling: use --end"
+                       " land")
+    top = float(np.max(tops) - route.points[0, 2])
     zones = ", ".join(f"nfz[{i}]" for i in crossed)
     return note + f"; its line home passes over {zones}: return above {top:.1f} m or --end land"
 

@@ -5,9 +5,10 @@ A FeatureCollection of
 * one ``LineString``: the legs as flown (home, climb, waypoints, ...), with the
   altitude of every vertex in metres above home in its properties;
 * one ``Point`` per route vertex (label, altitude above home);
-* one ``Polygon`` per NFZ: the sphere's horizontal footprint (a circle of its
-  radius, ``CIRCLE_VERTICES`` vertices, counter-clockwise), with its bottom, centre
-  and top in metres above the scenario origin's height.
+* one ``Polygon`` per NFZ: its true horizontal footprint — a sphere's widest
+  section or a cylinder's circle (``CIRCLE_VERTICES`` vertices, counter-clockwise),
+  a prism's polygon — with its ``shape``, bottom and top (a sphere's centre too) in
+  metres above the scenario origin's height (``top`` null: no ceiling).
 
 Positions are [longitude, latitude] in WGS84 degrees, rounded to 1e-7.
 Export only: there is no reader.
@@ -45,19 +46,25 @@ def dumps(mission: Mission, scenario: Scenario) -> str:
                  altitude_m_above_home=float(alt))
         for position, label, alt in zip(positions, route.labels, relative, strict=True)
     ]
-    angles = np.linspace(0.0, 2.0 * np.pi, CIRCLE_VERTICES, endpoint=False)
-    ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)])
-    for i, (center, radius) in enumerate(
-        zip(scenario.nfz_centers, scenario.nfz_radii, strict=True)
-    ):
-        outline = local2geodetic(center + radius * ring, scenario.origin)
-        coordinates = [_position(lat, lon) for lat, lon, _ in outline]
+    zones = scenario.zones
+    limits = zones.limits()
+    radius = {int(i): float(r) for shape in (zones.spheres, zones.cylinders)
+              for i, r in zip(shape.index, shape.radii, strict=True)}
+    for i, outline in enumerate(zones.outlines()):
+        flat = np.column_stack([outline, np.zeros(len(outline))])
+        if zones.kind[i] == "sphere":  # as before: the section at the centre's height
+            flat[:, 2] = 0.5 * (limits[i, 0] + limits[i, 1])
+        geo_outline = local2geodetic(flat, scenario.origin)
+        coordinates = [_position(lat, lon) for lat, lon, _ in geo_outline]
+        extra: dict = {"radius_m": radius[i]} if i in radius else {}
+        if zones.kind[i] == "sphere":
+            extra["center_m_above_origin"] = float(0.5 * (limits[i, 0] + limits[i, 1]))
+        top = float(limits[i, 1])
         features.append(_feature(
             {"type": "Polygon", "coordinates": [coordinates + coordinates[:1]]},
-            kind="nfz", nfz=i, radius_m=float(radius), clearance_m=scenario.clearance,
-            bottom_m_above_origin=float(center[2] - radius),
-            center_m_above_origin=float(center[2]),
-            top_m_above_origin=float(center[2] + radius),
+            kind="nfz", nfz=i, shape=str(zones.kind[i]), **extra,
+            clearance_m=scenario.clearance, bottom_m_above_origin=float(limits[i, 0]),
+            top_m_above_origin=top if np.isfinite(top) else None,
         ))
     return json.dumps({"type": "FeatureCollection", "features": features}, indent=1,
                       allow_nan=False) + "\n"

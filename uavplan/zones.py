@@ -1,0 +1,730 @@
+"""No-fly zones: one model for every shape, with exact, vectorised distances.
+
+Three solids, in the scenario's local ENU metres:
+
+* **sphere** — centre (x, y, z) and radius (the paper's zones);
+* **cylinder** — a vertical cylinder: centre (x, y), radius, ``floor`` and
+  ``ceiling`` (z, m; the ceiling may be ``inf``);
+* **prism** — a simple polygon (x, y vertices, either orientation) extruded from
+  ``floor`` to ``ceiling``.
+
+Each shape class defines, once, the exact distance from straight segments to its
+solids as numpy arrays (many segments x many zones; no Python loop over zones or
+segments): :meth:`clearance` is the signed clearance of a segment (the 3D distance
+from the segment to the solid; when the segment enters it, minus the depth of its
+deeper end), and :meth:`footprint_gap` the same in plan view, which the fence export
+needs. :class:`Zones` holds one instance of each in the scenario's order, and every
+consumer — the swarm cost (:mod:`uavplan.cost`), the climb and landing columns
+(:mod:`uavplan.flyable`), the exporter's reduction and flown-leg check, ``check``,
+``check-flight``, the fence, GeoJSON and the plot — asks it.
+
+Exactness. Spheres: the closed form of :func:`segment_squared_distances`. Vertical
+cylinders and prisms are products (footprint x [floor, ceiling]), so the distance of a
+point is ``hypot(footprint distance, height gap)``. A segment is cut at the floor
+and ceiling planes: on the part between them the distance is the plan-view
+distance to the footprint (closed form: a disc, or the polygon's edges plus a
+crossing test); on the parts above the ceiling (below the floor) it is the distance
+to the cap, attained at a part's end or on the cap's rim — for a polygon the
+segment-segment distance to its edges (closed form), for a disc the minimum of a
+convex function of the segment parameter, found by golden-section search to 1e-10 of
+the segment length and reported that much lower, so it never exceeds the truth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+KINDS = ("sphere", "cylinder", "prism")
+_PAIR_CHUNK = 1 << 20  # segment-zone pairs per block of the sphere distances
+_EDGE_CHUNK = 1 << 21  # (pair, edge) entries per block of the prism distances
+_GOLDEN_STEPS = 52  # golden-section steps: bracket 0.618**52 ~ 1.4e-11 of the segment
+_GOLDEN_SLACK = 1e-10  # of the segment length: reported below the found minimum
+_RING = 72  # vertices of a circle's outline (GeoJSON, plot)
+
+
+def segment_squared_distances(a: np.ndarray, b: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """Squared distances (N, n), m^2, from centres (n, 3) to segments a->b (N, 3 each).
+
+    Numerically robust at any offset from the origin: the nearest point's offset
+    ``(c - a) - t (b - a)`` is formed per axis before squaring, so the error is a
+    few ulps of the distance and the segment length (1e-11 m at 100 km), not of
+    the coordinates squared. Only the parameter ``t`` (clamped to [0, 1]) comes
+    from a matrix product; an error in ``t`` moves the nearest point along the
+    segment, where the distance is stationary. Works for any dimension (2D too).
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    centers = np.asarray(centers, dtype=float)
+    n_seg, n_zone = len(a), len(centers)
+    out = np.empty((n_seg, n_zone))
+    if n_seg == 0 or n_zone == 0:
+        return out
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    inverse = np.divide(1.0, dd, out=np.zeros_like(dd), where=dd > 0.0)  # a point: t = 0
+    rows = max(1, _PAIR_CHUNK // n_zone)
+    for first in range(0, n_seg, rows):
+        part = slice(first, first + rows)
+        t = centers @ d[part].T  # (n, k): c . d
+        t = t.T - np.einsum("ij,ij->i", a[part], d[part])[:, None]  # (k, n): (c - a) . d
+        t *= inverse[part, None]
+        np.clip(t, 0.0, 1.0, out=t)
+        total = out[part]
+        for axis in range(a.shape[1]):
+            offset = centers[None, :, axis] - a[part, axis, None]
+            offset -= t * d[part, axis, None]
+            offset *= offset
+            if axis == 0:
+                total[...] = offset
+            else:
+                total += offset
+    return out
+
+
+def surface_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:
+    """Smallest distance (m) from ``points`` (N, 3) to any sphere surface; inf if none.
+
+    Negative when a point is inside a sphere.
+    """
+    if len(radii) == 0:
+        return float("inf")
+    best = np.inf
+    for chunk in np.array_split(points, max(1, len(points) * len(radii) // 500_000)):
+        diff = chunk[:, None, :] - centers[None, :, :]
+        best = min(best, float((np.sqrt((diff**2).sum(axis=2)) - radii).min()))
+    return best
+
+
+# --- elementwise geometry (broadcasting arrays, last axis = coordinates) -------------
+
+
+def point_segment_distance(p, a, b) -> np.ndarray:
+    """Distance from points ``p`` to segments a->b (broadcast, last axis 2 or 3)."""
+    d = b - a
+    dd = (d * d).sum(axis=-1)
+    t = np.clip(np.divide(((p - a) * d).sum(axis=-1), dd, out=np.zeros(np.broadcast(dd, p[..., 0]
+                                                                                    ).shape),
+                          where=dd > 0.0), 0.0, 1.0)
+    off = p - a - t[..., None] * d
+    return np.sqrt((off * off).sum(axis=-1))
+
+
+def segment_segment_distance(p1, q1, p2, q2) -> np.ndarray:
+    """Distance between 3D segments p1->q1 and p2->q2 (broadcast arrays (..., 3)).
+
+    The closest pair of Ericson, *Real-Time Collision Detection* 5.1.9: the unclamped
+    line parameter s, then t from s, clamped, and s again from the clamped t; points
+    and parallel segments included.
+    """
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = (d1 * d1).sum(axis=-1)
+    e = (d2 * d2).sum(axis=-1)
+    f = (d2 * r).sum(axis=-1)
+    c = (d1 * r).sum(axis=-1)
+    b = (d1 * d2).sum(axis=-1)
+    shape = np.broadcast(a, e, b).shape
+    a, e, b, c, f = (np.broadcast_to(x, shape) for x in (a, e, b, c, f))
+    denom = a * e - b * b
+    tiny = 1e-300
+    s = np.where(denom > 1e-12 * np.maximum(a * e, tiny),
+                 np.clip((b * f - c * e) / np.where(denom > 0, denom, 1.0), 0.0, 1.0), 0.0)
+    t = np.where(e > tiny, (b * s + f) / np.where(e > tiny, e, 1.0), 0.0)
+    safe_a = np.where(a > tiny, a, 1.0)
+    s = np.where(t < 0.0, np.where(a > tiny, np.clip(-c / safe_a, 0.0, 1.0), 0.0), s)
+    s = np.where(t > 1.0, np.where(a > tiny, np.clip((b - c) / safe_a, 0.0, 1.0), 0.0), s)
+    t = np.clip(t, 0.0, 1.0)
+    off = r + s[..., None] * d1 - t[..., None] * d2
+    return np.sqrt((off * off).sum(axis=-1))
+
+
+def _cross2(o, a, b) -> np.ndarray:
+    """z of (a - o) x (b - o) for 2D points (broadcast)."""
+    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
+        b[..., 0] - o[..., 0])
+
+
+def _inside_polygon(p, v, w) -> np.ndarray:
+    """Whether 2D points ``p`` (P, 2) are inside polygons of edges v->w (P, V, 2): crossing
+    number (a point on an edge may go either way; callers add the edge distance)."""
+    px, py = p[:, None, 0], p[:, None, 1]
+    vy, wy = v[..., 1], w[..., 1]
+    cond = (vy > py) != (wy > py)
+    dy = np.where(cond, wy - vy, 1.0)
+    x = v[..., 0] + (py - vy) * (w[..., 0] - v[..., 0]) / dy
+    return (np.count_nonzero(cond & (px < x), axis=1) % 2) == 1
+
+
+def _polygon_edge_distance(p, v, w) -> np.ndarray:
+    """Distance (P,) from 2D points ``p`` (P, 2) to the boundary of polygons v->w (P, V, 2)."""
+    return point_segment_distance(p[:, None, :], v, w).min(axis=1)
+
+
+def _segment_polygon_2d(a, b, v, w) -> np.ndarray:
+    """Plan-view distance (P,) from segments a->b (P, 2) to polygon regions v->w (P, V, 2):
+    0 when the segment meets the region (an end inside, or it crosses an edge)."""
+    o1 = _cross2(a[:, None], b[:, None], v)
+    o2 = _cross2(a[:, None], b[:, None], w)
+    o3 = _cross2(v, w, a[:, None])
+    o4 = _cross2(v, w, b[:, None])
+    crosses = np.any((o1 * o2 < 0) & (o3 * o4 < 0), axis=1)
+    near = np.minimum(
+        np.minimum(point_segment_distance(a[:, None], v, w),
+                   point_segment_distance(b[:, None], v, w)),
+        np.minimum(point_segment_distance(v, a[:, None], b[:, None]),
+                   point_segment_distance(w, a[:, None], b[:, None]))).min(axis=1)
+    inside = _inside_polygon(a, v, w)
+    return np.where(crosses | inside, 0.0, near)
+
+
+def _height_gap(z, floor, ceiling) -> np.ndarray:
+    return np.maximum(np.maximum(floor - z, z - ceiling), 0.0)
+
+
+def _part(az, dz, level, above: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter interval [t0, t1] of segments z = az + t dz, t in [0, 1], with z >= level
+    (``above``) or z <= level; empty when t0 > t1."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cut = (level - az) / dz
+    rising = dz > 0
+    falling = dz < 0
+    if above:
+        t0 = np.where(rising, np.maximum(cut, 0.0), 0.0)
+        t1 = np.where(falling, np.minimum(cut, 1.0), 1.0)
+        flat_in = az >= level
+    else:
+        t0 = np.where(falling, np.maximum(cut, 0.0), 0.0)
+        t1 = np.where(rising, np.minimum(cut, 1.0), 1.0)
+        flat_in = az <= level
+    empty = (dz == 0) & ~flat_in
+    t0 = np.where(np.isnan(t0), 0.0, t0)
+    t1 = np.where(np.isnan(t1), 1.0, t1)
+    return np.where(empty, 2.0, t0), np.where(empty, -1.0, t1)
+
+
+def _slab(az, dz, floor, ceiling) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter interval of segments between ``floor`` and ``ceiling``."""
+    a0, a1 = _part(az, dz, floor, above=True)
+    b0, b1 = _part(az, dz, ceiling, above=False)
+    return np.maximum(a0, b0), np.minimum(a1, b1)
+
+
+def _chunks(n: int, per: int):
+    step = max(1, _EDGE_CHUNK // max(per, 1))
+    for first in range(0, n, step):
+        yield slice(first, min(first + step, n))
+
+
+# --- shapes --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Spheres:
+    """Spheres: centres (k, 3), radii (k,); ``index`` their places in the scenario."""
+
+    index: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    kind = "sphere"
+
+    @classmethod
+    def empty(cls) -> Spheres:
+        return cls(np.zeros(0, np.intp), np.zeros((0, 3)), np.zeros(0))
+
+    def take(self, keep: np.ndarray) -> Spheres:
+        return Spheres(self.index[keep], self.centers[keep], self.radii[keep])
+
+    def clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Signed clearance (N, k) of segments a->b to the spheres' surfaces."""
+        return np.sqrt(segment_squared_distances(a, b, self.centers)) - self.radii
+
+    def pair_clearance(self, a, b, zone) -> np.ndarray:
+        """Signed clearance (P,) of segment a[p]->b[p] to sphere zone[p]."""
+        d = b - a
+        dd = (d * d).sum(axis=1)
+        to = self.centers[zone] - a
+        t = np.clip(np.divide((to * d).sum(axis=1), dd, out=np.zeros(len(dd)), where=dd > 0),
+                    0.0, 1.0)
+        to -= t[:, None] * d
+        return np.sqrt((to * to).sum(axis=1)) - self.radii[zone]
+
+    def footprint_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Plan-view clearance (N, k) of segments a->b to the widest section (disc)."""
+        return np.sqrt(segment_squared_distances(a[:, :2], b[:, :2], self.centers[:, :2])) \
+            - self.radii
+
+    def boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned boxes (k, 3) low and high that hold the solids."""
+        r = self.radii[:, None]
+        return self.centers - r, self.centers + r
+
+    def outlines(self) -> list[np.ndarray]:
+        return [_circle(c[:2], r) for c, r in zip(self.centers, self.radii, strict=True)]
+
+    def limits(self) -> np.ndarray:
+        """(k, 2) lowest and highest z of each solid."""
+        return np.column_stack([self.centers[:, 2] - self.radii, self.centers[:, 2] + self.radii])
+
+    def to_dicts(self) -> list[dict]:
+        return [{"center": c.tolist(), "radius": float(r)}
+                for c, r in zip(self.centers, self.radii, strict=True)]
+
+
+@dataclass(frozen=True, eq=False)
+class Cylinders:
+    """Vertical cylinders: centres (k, 2), radii, floors and ceilings (k,) (ceiling may be inf)."""
+
+    index: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    floors: np.ndarray
+    ceilings: np.ndarray
+    kind = "cylinder"
+
+    @classmethod
+    def empty(cls) -> Cylinders:
+        return cls(np.zeros(0, np.intp), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+
+    def take(self, keep: np.ndarray) -> Cylinders:
+        return Cylinders(self.index[keep], self.centers[keep], self.radii[keep],
+                         self.floors[keep], self.ceilings[keep])
+
+    def clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        n, k = len(a), len(self.radii)
+        seg = np.repeat(np.arange(n), k)
+        zone = np.tile(np.arange(k), n)
+        return self.pair_clearance(a[seg], b[seg], zone).reshape(n, k)
+
+    def point_distance(self, p, zone) -> np.ndarray:
+        """Distance (P,) of points ``p`` (P, 3) to cylinders ``zone`` (P,), 0 inside."""
+        rho = np.hypot(p[:, 0] - self.centers[zone, 0], p[:, 1] - self.centers[zone, 1])
+        return np.hypot(np.maximum(rho - self.radii[zone], 0.0),
+                        _height_gap(p[:, 2], self.floors[zone], self.ceilings[zone]))
+
+    def depth(self, p, zone) -> np.ndarray:
+        """How deep (P,) points ``p`` are inside cylinders ``zone``: 0 outside."""
+        rho = np.hypot(p[:, 0] - self.centers[zone, 0], p[:, 1] - self.centers[zone, 1])
+        inner = np.minimum(self.radii[zone] - rho,
+                           np.minimum(p[:, 2] - self.floors[zone], self.ceilings[zone] - p[:, 2]))
+        return np.maximum(inner, 0.0)
+
+    def pair_distance(self, a, b, zone) -> np.ndarray:
+        """Exact distance (P,) from segments a->b (P, 3) to the solid cylinders ``zone``."""
+        c, r = self.centers[zone], self.radii[zone]
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        d = b - a
+        t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
+        inside = t0 <= t1
+        best = np.full(len(a), np.inf)
+        if inside.any():  # between floor and ceiling: plan-view distance to the disc
+            i = np.flatnonzero(inside)
+            p = a[i, :2] + t0[i, None] * d[i, :2]
+            q = a[i, :2] + t1[i, None] * d[i, :2]
+            best[i] = np.maximum(point_segment_distance(c[i], p, q) - r[i], 0.0)
+        whole = inside & (t0 <= 0.0) & (t1 >= 1.0)
+        rest = np.flatnonzero(~whole)  # parts above the ceiling or below the floor
+        if len(rest):
+            best[rest] = np.minimum(best[rest], self._golden(a[rest], d[rest], zone[rest]))
+        return best
+
+    def _golden(self, a, d, zone) -> np.ndarray:
+        """min over t of the convex point distance along a + t d, never above the truth."""
+        g = (math.sqrt(5.0) - 1.0) / 2.0
+
+        def f(t):
+            return self.point_distance(a + t[:, None] * d, zone)
+
+        lo, hi = np.zeros(len(a)), np.ones(len(a))
+        x1, x2 = hi - g, lo + g
+        f1, f2 = f(x1), f(x2)
+        for _ in range(_GOLDEN_STEPS):
+            left = f1 <= f2  # the minimum is in [lo, x2]
+            hi = np.where(left, x2, hi)
+            lo = np.where(left, lo, x1)
+            new = np.where(left, hi - g * (hi - lo), lo + g * (hi - lo))
+            fn = f(new)
+            x1, x2, f1, f2 = (np.where(left, new, x2), np.where(left, x1, new),
+                              np.where(left, fn, f2), np.where(left, f1, fn))
+        found = np.minimum(np.minimum(f(lo), f(hi)), np.minimum(f1, f2))
+        found = np.minimum(found, np.minimum(f(np.zeros(len(a))), f(np.ones(len(a)))))
+        length = np.sqrt((d * d).sum(axis=1))
+        return np.maximum(found - _GOLDEN_SLACK * length - 1e-12, 0.0)
+
+    def pair_clearance(self, a, b, zone) -> np.ndarray:
+        """Signed clearance (P,): distance, minus the deeper end's depth inside."""
+        return self.pair_distance(a, b, zone) - np.maximum(self.depth(a, zone),
+                                                           self.depth(b, zone))
+
+    def footprint_gap(self, a, b) -> np.ndarray:
+        return np.sqrt(segment_squared_distances(a[:, :2], b[:, :2], self.centers)) - self.radii
+
+    def boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        r = self.radii[:, None]
+        low = np.column_stack([self.centers - r, self.floors])
+        high = np.column_stack([self.centers + r, self.ceilings])
+        return low, high
+
+    def sizes(self) -> np.ndarray:
+        """A length per solid (m) that scales the swarm's depth penalty: the radius."""
+        return self.radii
+
+    def outlines(self) -> list[np.ndarray]:
+        return [_circle(c, r) for c, r in zip(self.centers, self.radii, strict=True)]
+
+    def limits(self) -> np.ndarray:
+        return np.column_stack([self.floors, self.ceilings])
+
+    def to_dicts(self) -> list[dict]:
+        return [_limited({"shape": "cylinder", "center": c.tolist(), "radius": float(r)}, f, h)
+                for c, r, f, h in zip(self.centers, self.radii, self.floors, self.ceilings,
+                                      strict=True)]
+
+
+@dataclass(frozen=True, eq=False)
+class Prisms:
+    """Polygon prisms. ``vertices`` (k, V, 2) counter-clockwise, each padded to V by
+    repeating its last vertex (a zero-length edge changes no distance or crossing);
+    ``counts`` (k,) the real vertex counts; floors and ceilings (k,)."""
+
+    index: np.ndarray
+    vertices: np.ndarray
+    counts: np.ndarray
+    floors: np.ndarray
+    ceilings: np.ndarray
+    kind = "prism"
+
+    @classmethod
+    def empty(cls) -> Prisms:
+        return cls(np.zeros(0, np.intp), np.zeros((0, 3, 2)), np.zeros(0, np.intp), np.zeros(0),
+                   np.zeros(0))
+
+    @classmethod
+    def from_polygons(cls, index, polygons, floors, ceilings) -> Prisms:
+        if not polygons:
+            return cls.empty()
+        width = max(len(p) for p in polygons)
+        vertices = np.empty((len(polygons), width, 2))
+        for i, p in enumerate(polygons):
+            vertices[i, :len(p)] = p
+            vertices[i, len(p):] = p[-1]
+        return cls(np.asarray(index, np.intp), vertices,
+                   np.array([len(p) for p in polygons], np.intp),
+                   np.asarray(floors, float), np.asarray(ceilings, float))
+
+    def take(self, keep: np.ndarray) -> Prisms:
+        return Prisms(self.index[keep], self.vertices[keep], self.counts[keep],
+                      self.floors[keep], self.ceilings[keep])
+
+    @cached_property
+    def _pad(self) -> np.ndarray:
+        """(k, V) bool: padding places, after each polygon's last real vertex."""
+        return np.arange(self.vertices.shape[1])[None, :] >= self.counts[:, None]
+
+    @cached_property
+    def _padded(self) -> np.ndarray:
+        """(k, V, 2) edge starts; padding places hold the first vertex (zero-length edges)."""
+        return np.where(self._pad[..., None], self.vertices[:, :1], self.vertices)
+
+    @cached_property
+    def _next(self) -> np.ndarray:
+        """(k, V, 2) edge ends: the next vertex; the last real edge closes to the first."""
+        nxt = np.roll(self._padded, -1, axis=1)
+        closing = np.arange(self.vertices.shape[1])[None, :] >= self.counts[:, None] - 1
+        return np.where(closing[..., None], self.vertices[:, :1], nxt)
+
+    @cached_property
+    def _centroids(self) -> np.ndarray:
+        """(k, 2) a point per prism that local computations are relative to (rounding)."""
+        return 0.5 * (self.vertices.min(axis=1) + self.vertices.max(axis=1))
+
+    def _edges(self, zone) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cen = self._centroids[zone]
+        return self._padded[zone] - cen[:, None], self._next[zone] - cen[:, None], cen
+
+    def point_distance(self, p, zone) -> np.ndarray:
+        v, w, cen = self._edges(zone)
+        q = p[:, :2] - cen
+        plan = np.where(_inside_polygon(q, v, w), 0.0, _polygon_edge_distance(q, v, w))
+        return np.hypot(plan, _height_gap(p[:, 2], self.floors[zone], self.ceilings[zone]))
+
+    def depth(self, p, zone) -> np.ndarray:
+        out = np.zeros(len(p))
+        for part in _chunks(len(p), self.vertices.shape[1]):
+            v, w, cen = self._edges(zone[part])
+            q = p[part, :2] - cen
+            inner = np.minimum(_polygon_edge_distance(q, v, w),
+                               np.minimum(p[part, 2] - self.floors[zone[part]],
+                                          self.ceilings[zone[part]] - p[part, 2]))
+            out[part] = np.where(_inside_polygon(q, v, w), np.maximum(inner, 0.0), 0.0)
+        return out
+
+    def pair_distance(self, a, b, zone) -> np.ndarray:
+        out = np.empty(len(a))
+        for part in _chunks(len(a), 4 * self.vertices.shape[1]):
+            out[part] = self._pair_distance(a[part], b[part], zone[part])
+        return out
+
+    def _pair_distance(self, a, b, zone) -> np.ndarray:
+        v, w, cen = self._edges(zone)
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        a = np.column_stack([a[:, :2] - cen, a[:, 2]])
+        b = np.column_stack([b[:, :2] - cen, b[:, 2]])
+        d = b - a
+        best = np.full(len(a), np.inf)
+        t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
+        i = np.flatnonzero(t0 <= t1)  # between floor and ceiling: plan view
+        if len(i):
+            p = a[i, :2] + t0[i, None] * d[i, :2]
+            q = a[i, :2] + t1[i, None] * d[i, :2]
+            best[i] = _segment_polygon_2d(p, q, v[i], w[i])
+        for level, above in ((hi, True), (lo, False)):  # above the ceiling, below the floor
+            s0, s1 = _part(a[:, 2], d[:, 2], level, above)
+            i = np.flatnonzero((s0 <= s1) & np.isfinite(level) & (best > 0.0))
+            if not len(i):
+                continue
+            p = a[i] + s0[i, None] * d[i]
+            q = a[i] + s1[i, None] * d[i]
+            cap = level[i, None, None]
+            v3 = np.concatenate([v[i], np.broadcast_to(cap, v[i].shape[:2] + (1,))], axis=2)
+            w3 = np.concatenate([w[i], np.broadcast_to(cap, w[i].shape[:2] + (1,))], axis=2)
+            rim = segment_segment_distance(p[:, None], q[:, None], v3, w3).min(axis=1)
+            ends = np.minimum(self._local_point_distance(p, v[i], w[i], lo[i], hi[i]),
+                              self._local_point_distance(q, v[i], w[i], lo[i], hi[i]))
+            best[i] = np.minimum(best[i], np.minimum(rim, ends))
+        return best
+
+    @staticmethod
+    def _local_point_distance(p, v, w, lo, hi) -> np.ndarray:
+        plan = np.where(_inside_polygon(p[:, :2], v, w), 0.0,
+                        _polygon_edge_distance(p[:, :2], v, w))
+        return np.hypot(plan, _height_gap(p[:, 2], lo, hi))
+
+    def pair_clearance(self, a, b, zone) -> np.ndarray:
+        return self.pair_distance(a, b, zone) - np.maximum(self.depth(a, zone),
+                                                           self.depth(b, zone))
+
+    def clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        n, k = len(a), len(self.counts)
+        seg = np.repeat(np.arange(n), k)
+        zone = np.tile(np.arange(k), n)
+        return self.pair_clearance(a[seg], b[seg], zone).reshape(n, k)
+
+    def footprint_gap(self, a, b) -> np.ndarray:
+        """Plan-view distance (N, k) to the polygons; -1e-9 where a segment meets one."""
+        n, k = len(a), len(self.counts)
+        seg = np.repeat(np.arange(n), k)
+        zone = np.tile(np.arange(k), n)
+        out = np.empty(n * k)
+        for part in _chunks(n * k, 4 * self.vertices.shape[1]):
+            v, w, cen = self._edges(zone[part])
+            out[part] = _segment_polygon_2d(a[seg[part], :2] - cen, b[seg[part], :2] - cen, v, w)
+        return np.where(out > 0.0, out, -1e-9).reshape(n, k)
+
+    def boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        low = np.column_stack([self.vertices.min(axis=1), self.floors])
+        high = np.column_stack([self.vertices.max(axis=1), self.ceilings])
+        return low, high
+
+    def sizes(self) -> np.ndarray:
+        """The radius of a disc of the polygon's area: scales the swarm's depth penalty."""
+        v, w = self._padded, self._next
+        area = 0.5 * np.abs((v[..., 0] * w[..., 1] - w[..., 0] * v[..., 1]).sum(axis=1))
+        return np.sqrt(area / np.pi)
+
+    def outlines(self) -> list[np.ndarray]:
+        return [self.vertices[i, :n] for i, n in enumerate(self.counts)]
+
+    def limits(self) -> np.ndarray:
+        return np.column_stack([self.floors, self.ceilings])
+
+    def to_dicts(self) -> list[dict]:
+        return [_limited({"shape": "prism", "polygon": self.vertices[i, :n].tolist()},
+                         self.floors[i], self.ceilings[i])
+                for i, n in enumerate(self.counts)]
+
+
+def _limited(entry: dict, floor: float, ceiling: float) -> dict:
+    entry["floor"] = float(floor)
+    if math.isfinite(ceiling):
+        entry["ceiling"] = float(ceiling)
+    return entry
+
+
+def _circle(center, radius) -> np.ndarray:
+    angles = np.linspace(0.0, 2.0 * np.pi, _RING, endpoint=False)
+    return np.asarray(center, float)[:2] + radius * np.column_stack([np.cos(angles),
+                                                                    np.sin(angles)])
+
+
+@dataclass(frozen=True, eq=False)
+class Zones:
+    """A scenario's no-fly zones, one shape set each; ``kind[i]`` names zone i's shape.
+
+    Zone i of the scenario is ``shapes[...]`` entry with ``index == i``; every method
+    that returns a per-zone array returns it in the scenario's order.
+    """
+
+    spheres: Spheres
+    cylinders: Cylinders
+    prisms: Prisms
+
+    @classmethod
+    def from_spheres(cls, centers, radii) -> Zones:
+        centers = np.asarray(centers, float).reshape(-1, 3)
+        radii = np.asarray(radii, float).reshape(-1)
+        return cls(Spheres(np.arange(len(radii)), centers, radii), Cylinders.empty(),
+                   Prisms.empty())
+
+    @property
+    def shapes(self) -> tuple[Spheres, Cylinders, Prisms]:
+        return (self.spheres, self.cylinders, self.prisms)
+
+    @property
+    def count(self) -> int:
+        return sum(len(s.index) for s in self.shapes)
+
+    @property
+    def only_spheres(self) -> bool:
+        return len(self.cylinders.index) == 0 and len(self.prisms.index) == 0
+
+    @cached_property
+    def kind(self) -> np.ndarray:
+        out = np.empty(self.count, dtype=object)
+        for s in self.shapes:
+            out[s.index] = s.kind
+        return out
+
+    def take(self, keep: np.ndarray) -> Zones:
+        """The zones where ``keep`` (n,) bool holds, renumbered in order."""
+        keep = np.asarray(keep, bool)
+        new = np.cumsum(keep) - 1
+        parts = []
+        for s in self.shapes:
+            mine = keep[s.index]
+            part = s.take(mine)
+            parts.append(type(part)(new[part.index], *[getattr(part, f) for f in
+                                                        part.__dataclass_fields__ if f != "index"]))
+        return Zones(*parts)
+
+    def clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Signed clearance (N, n), m, of segments a->b (N, 3 each) to every zone, exact:
+        the 3D distance to the solid; negative when the segment enters it."""
+        a = np.asarray(a, float).reshape(-1, 3)
+        b = np.asarray(b, float).reshape(-1, 3)
+        out = np.empty((len(a), self.count))
+        for s in self.shapes:
+            if len(s.index):
+                out[:, s.index] = s.clearance(a, b)
+        return out
+
+    def footprint_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Plan-view clearance (N, n) of segments a->b to every zone's footprint (the widest
+        section of a sphere); negative where the segment's projection enters it."""
+        a = np.asarray(a, float).reshape(-1, 3)
+        b = np.asarray(b, float).reshape(-1, 3)
+        out = np.empty((len(a), self.count))
+        for s in self.shapes:
+            if len(s.index):
+                out[:, s.index] = s.footprint_gap(a, b)
+        return out
+
+    def boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 3) low and high corners of boxes that hold the solids (high z may be inf)."""
+        low, high = np.empty((self.count, 3)), np.empty((self.count, 3))
+        for s in self.shapes:
+            low[s.index], high[s.index] = s.boxes()
+        return low, high
+
+    def limits(self) -> np.ndarray:
+        """(n, 2) lowest and highest z of each zone (the ceiling may be inf)."""
+        out = np.empty((self.count, 2))
+        for s in self.shapes:
+            out[s.index] = s.limits()
+        return out
+
+    def outlines(self) -> list[np.ndarray]:
+        """Each zone's footprint as x-y polygon vertices (m), circles as 72-gons."""
+        out: list = [None] * self.count
+        for s in self.shapes:
+            for i, outline in zip(s.index, s.outlines(), strict=True):
+                out[int(i)] = outline
+        return out
+
+    def to_dicts(self) -> list[dict]:
+        out: list = [None] * self.count
+        for s in self.shapes:
+            for i, entry in zip(s.index, s.to_dicts(), strict=True):
+                out[int(i)] = entry
+        return out
+
+    def bounding_spheres(self, z_low: float, z_high: float) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (n, 3) and radii (n,) of spheres holding each solid's part that is
+        nearest to any point with z in [z_low, z_high] (the sphere itself for spheres)."""
+        centers, radii = np.empty((self.count, 3)), np.empty(self.count)
+        s = self.spheres
+        centers[s.index], radii[s.index] = s.centers, s.radii
+        for shape in (self.cylinders, self.prisms):
+            if not len(shape.index):
+                continue
+            low, high = shape.boxes()
+            lo = np.minimum(np.maximum(low[:, 2], z_low), high[:, 2])
+            hi = np.maximum(np.minimum(high[:, 2], z_high), low[:, 2])
+            mid_xy = 0.5 * (low[:, :2] + high[:, :2])
+            if shape is self.cylinders:
+                reach = shape.radii
+                mid_xy = shape.centers
+            else:
+                reach = np.sqrt(((shape.vertices - mid_xy[:, None]) ** 2).sum(axis=2)).max(axis=1)
+            centers[shape.index] = np.column_stack([mid_xy, 0.5 * (lo + hi)])
+            radii[shape.index] = np.hypot(reach, 0.5 * (hi - lo))
+        return centers, radii
+
+    def polyline_clearance(self, points: np.ndarray, near: float = 1.0) -> float:
+        """Smallest signed clearance (m) of the polyline ``points`` (n, 3) to any zone:
+        exact, inf without zones. Spheres as :func:`uavplan.flyable.polyline_clearance`;
+        the other solids pruned by their boxes' distance to blocks of segments."""
+        from .flyable import polyline_clearance as spheres_only
+
+        points = np.asarray(points, dtype=float)
+        s = self.spheres
+        best = spheres_only(points, s.centers, s.radii, near) if len(s.index) else math.inf
+        if len(points) == 1:
+            points = np.vstack([points, points])
+        for shape in (self.cylinders, self.prisms):
+            if not len(shape.index):
+                continue
+            best = min(best, _pruned_min(points, shape, min(best, max(near, 1e-3))))
+        return float(best)
+
+
+_BLOCK = 64  # polyline segments per box prune
+
+
+def _pruned_min(points: np.ndarray, shape, near: float) -> float:
+    """Exact min clearance of a polyline to ``shape``'s solids, testing only the solids whose
+    box comes within the current bound of each block's box (the bound grows only while
+    no solid is that close)."""
+    low_z, high_z = shape.boxes()
+    starts = np.arange(0, len(points) - 1, _BLOCK)
+    low = np.array([points[i: i + _BLOCK + 1].min(axis=0) for i in starts])
+    high = np.array([points[i: i + _BLOCK + 1].max(axis=0) for i in starts])
+    bound = near
+    while True:
+        best = math.inf
+        for i, lo, hi in zip(starts, low, high, strict=True):
+            gap = np.maximum(lo - high_z, 0.0) + np.maximum(low_z - hi, 0.0)
+            close = np.flatnonzero(np.sqrt(np.einsum("ij,ij->i", gap, gap)) < min(best, bound))
+            if not len(close):
+                continue
+            block = points[i: i + _BLOCK + 1]
+            n = len(block) - 1
+            seg = np.repeat(np.arange(n), len(close))
+            zone = np.tile(close, n)
+            best = min(best, float(shape.pair_clearance(block[:-1][seg], block[1:][seg],
+                                                        zone).min()))
+        if best < bound or not math.isfinite(bound):
+            return best
+        bound = bound * 8.0 if bound < 1e12 else math.inf
