@@ -17,9 +17,13 @@
    n^2), the paper's n-PSO is restarted with fresh seeds until a feasible path appears
    or :data:`FALLBACK_BUDGET` seconds pass (each restart is refused like ``-a npso``
    when its work is too large); the lattice says why there is no path when it can.
-4. **Check.** Every candidate is judged like every other plan
-   (:mod:`uavplan.flyable`): its polyline must clear every zone by clearance + the
+4. **Check.** Every candidate is judged like every other plan (the scenario's exact
+   :class:`~uavplan.zones.Zones`): its polyline must clear every zone by clearance + the
    exporter's rounding margin, exact segment distances, and stay in the bounds.
+
+Routes are planned around ``Scenario.nfz_centers/nfz_radii``: the spheres, and for
+cylinders and prisms their bounding spheres (conservative: such paths are feasible but
+not shortest).
 
 A planar scenario without a route has none at all (the exact graph is complete): the
 result then says so in ``reason``.
@@ -34,7 +38,7 @@ import numpy as np
 
 from .cost import path_lengths
 from .exact import PlaneRoute, plane_route
-from .flyable import check_columns, polyline_clearance, required_clearance
+from .flyable import check_columns, required_clearance
 
 ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
 TIGHT_INFLATE = 0.0205  # m: just above the 2 cm rounding margin, when 0.05 m finds no route
@@ -112,8 +116,7 @@ def _shortest_feasible(scenario, candidates, need: float):
         length = float(path_lengths(points[None])[0])
         if best is not None and length >= best[1]:
             continue
-        clearance = polyline_clearance(points, scenario.nfz_centers, scenario.nfz_radii,
-                                       near=need)
+        clearance = scenario.zones.polyline_clearance(points, near=need)  # the swarm's judge
         if clearance >= need and _inside(scenario, points):
             best = (points, length, clearance, curve)
     return best
@@ -284,7 +287,7 @@ def _result(scenario, best, began: float, reason: str):
     if best is None:
         path = np.vstack([scenario.start, scenario.goal]).astype(float)
         length = float(np.linalg.norm(scenario.goal - scenario.start))
-        clearance = polyline_clearance(path, scenario.nfz_centers, scenario.nfz_radii)
+        clearance = scenario.zones.polyline_clearance(path)
         curve, feasible = "none", False
     else:
         points, length, clearance, curve = best
