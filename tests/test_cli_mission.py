@@ -55,19 +55,25 @@ def test_plan_writes_a_mission_and_says_how_many_items(write_scene, tmp_path, su
         assert json.loads(text)["type"] == "FeatureCollection"
 
 
+# a low wall across the box (tops at 12 m, ceiling 40 m): every path flies over it
+LOW_WALL = [{"center": [x, 50, 0], "radius": 12} for x in range(0, 101, 20)]
+
+
 def test_plan_geofence_and_firmware_reach_the_plan(write_scene, tmp_path):
     out = tmp_path / "m.plan"
-    result = _run("plan", write_scene(scene(nfz=ZONES)), "-o", out, "--geofence",
+    zones = [*LOW_WALL, ZONES[1]]
+    result = _run("plan", write_scene(scene(nfz=zones)), "-o", out, "--geofence",
                   "--firmware", "px4")
     assert result.exit_code == 0, result.output
     doc = json.loads(out.read_text())
     assert doc["mission"]["firmwareType"] == mavlink.MAV_AUTOPILOT_PX4
     circles = doc["geoFence"]["circles"]
     assert all(c["inclusion"] is False for c in circles)
-    # the path flies over nfz[0] (top 27 m, bounds up to 40 m): left out, with a warning
-    skipped = [i for i in range(len(ZONES)) if f"nfz[{i}]" in result.stderr]
+    # the path flies over the wall's zones: left out, with a warning
+    skipped = [i for i in range(len(zones)) if f"nfz[{i}]" in result.stderr]
     assert "not exported" in result.stderr and skipped
-    kept = [z["radius"] for i, z in enumerate(ZONES) if i not in skipped]
+    assert set(skipped) >= {2, 3}  # the wall's middle, under the straight line
+    kept = [z["radius"] for i, z in enumerate(zones) if i not in skipped]
     assert sorted(c["circle"]["radius"] for c in circles) == sorted(kept)
     assert f"and {len(kept)} fence items" in result.stderr
 
