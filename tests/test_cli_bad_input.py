@@ -206,7 +206,7 @@ def test_library_warnings_do_not_reach_stderr(monkeypatch, tmp_path):
     import uavplan.cli.check as check_cli
     from uavplan.errors import ScenarioError
 
-    def warn_then_fail(path):
+    def warn_then_fail(path, **_options):
         warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
         raise ScenarioError(f"{path}: planted fault")
 

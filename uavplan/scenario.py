@@ -103,6 +103,7 @@ class Scenario:
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     source: str = "<scenario>"
     zones: Zones | None = None  # the exact solids (None: the spheres above)
+    airspace_note: str = ""  # how many zones the zone files gave, and how many were kept
 
     def __post_init__(self) -> None:
         if self.zones is None:
@@ -143,20 +144,28 @@ class Scenario:
         return replace(self, planner=settings)
 
 
-_KEYS = {"name", "origin", "bounds", "start", "goal", "nfz", "clearance", "planner"}
+_KEYS = {"name", "origin", "bounds", "start", "goal", "nfz", "clearance", "planner", "airspace"}
 _REQUIRED = ("origin", "bounds", "start", "goal")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario JSON file."""
+def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
+                  ignore: tuple[str, ...] = ()) -> Scenario:
+    """Read and validate a scenario JSON file.
+
+    ``airspace`` adds zone files (ED-269 or GeoJSON, :mod:`uavplan.airspace`) to those
+    the scenario's ``airspace`` list names (relative to the scenario file); ``at`` (an
+    aware datetime) and ``ignore`` (restrictions) filter their zones.
+    """
     path = Path(path)
     text = read_input(path, "scenario", ScenarioError)
     if not text.strip():
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
-    return parse_scenario(_Validator(str(path)).decode(text), source=str(path))
+    return parse_scenario(_Validator(str(path)).decode(text), source=str(path),
+                          airspace=airspace, at=at, ignore=ignore)
 
 
-def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
+def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
+                   at: Any = None, ignore: tuple[str, ...] = ()) -> Scenario:
     """Validate a decoded scenario dict; see the module docstring for the format."""
     v = _Validator(source)
     if not isinstance(data, dict):
@@ -194,6 +203,15 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     nfz = data.get("nfz", [])
     if not isinstance(nfz, list):
         v.fail("nfz", f"expected a list, got {kind(nfz)}")
+    files = data.get("airspace", [])
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        v.fail("airspace", "expected a list of zone file names")
+    note = ""
+    if files or airspace:
+        base = Path(source).parent
+        paths = [base / f for f in files] + [Path(f) for f in airspace]
+        nfz, note = _with_airspace(nfz, paths, Origin(lat, lon, alt), bmin, bmax,
+                                   clearance, at, tuple(ignore))
     zones = parse_zones(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
 
@@ -233,7 +251,24 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         planner=settings,
         source=source,
         zones=zones,
+        airspace_note=note,
     )
+
+
+def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, clearance,
+                   at, ignore) -> tuple[list, str]:
+    """``nfz`` plus the zone files' zones that are active, not ignored and can reach the
+    bounds (or the ground below them) within the clearance + 1 m; and a summary line."""
+    from .airspace import reaching, read_airspace, select
+
+    read = [z for path in paths for z in read_airspace(path, origin)]
+    active = select(read, at, ignore)
+    entries = [z.entry for z in active]
+    near = reaching(entries, bmin, bmax, clearance + 1.0)
+    kept = [e for e, ok in zip(entries, near, strict=True) if ok]
+    note = (f"airspace: {len(read)} zone(s) read from {len(paths)} file(s), {len(active)}"
+            f" active and not ignored, {len(kept)} kept (the others cannot reach the bounds)")
+    return list(nfz) + kept, note
 
 
 _SHAPE_KEYS = {

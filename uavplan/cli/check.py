@@ -11,7 +11,7 @@ from ..mission.formats import read_mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..scenario import load_scenario
-from .common import FiniteRange, report_errors
+from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
 
 
 @click.command("check")
@@ -22,12 +22,13 @@ from .common import FiniteRange, report_errors
               " clearance plus this [the file's firmware: ardupilot"
               f" {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g},"
               f" other {TRACK_MARGINS['generic']:g}].")
+@airspace_options
 @report_errors
-def check_command(mission, scenario, track_margin_m):
+def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_restriction):
     """Check the straight legs of MISSION (.plan or .waypoints) against SCENARIO.
 
     Every leg from home through the last item is judged with the exact
-    segment-sphere distance to every NFZ and against the bounds; a leg must
+    3D distance to every NFZ solid (spheres, cylinders, prisms) and against the bounds; a leg must
     clear every NFZ by the scenario's clearance plus the --track-margin, so
     that the track the autopilot flies around it keeps the clearance. Prints item
     count, length and clearance; exits 0 when safe, 4 with the offending legs
@@ -40,7 +41,9 @@ def check_command(mission, scenario, track_margin_m):
     """
     loaded = read_mission(mission)
     margin = track_margin(loaded.firmware, track_margin_m)
-    report = assess(loaded, with_track_margin(load_scenario(scenario), margin))
+    zones = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet=False,
+                               loader=load_scenario)
+    report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
     for note in report.notes:
         click.echo(f"note: {note}")

@@ -7,6 +7,7 @@ import math
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import click
@@ -66,3 +67,36 @@ class FiniteRange(click.FloatRange):
         if not math.isfinite(number):
             self.fail(f"{value!r} is not a finite number.", param, ctx)
         return number
+
+
+def airspace_options(command):
+    """``--airspace FILE`` (repeatable), ``--at TIME`` and ``--ignore-restriction R``."""
+    command = click.option(
+        "--ignore-restriction", "ignore_restriction", multiple=True, metavar="RESTRICTION",
+        help="Leave out zone-file zones with this restriction, e.g. REQ_AUTHORISATION"
+        " (repeatable).")(command)
+    command = click.option(
+        "--at", "at_time", metavar="TIME",
+        help="Keep only zone-file zones active at this ISO 8601 time, e.g. 2026-07-01T10:00Z"
+        " [all zones].")(command)
+    return click.option(
+        "--airspace", multiple=True, type=click.Path(path_type=Path), metavar="FILE",
+        help="ED-269 or GeoJSON zone file to add to the scenario's zones (repeatable).")(command)
+
+
+def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
+                       loader: Callable[..., Any] | None = None):
+    """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
+    :func:`uavplan.scenario.load_scenario`); prints their summary."""
+    if loader is None:
+        from ..scenario import load_scenario as loader
+
+    at = None
+    if at_time is not None:
+        from ..airspace import parse_time
+
+        at = parse_time(at_time)
+    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction))
+    if loaded.airspace_note and not quiet:
+        click.echo(loaded.airspace_note, err=True)
+    return loaded
