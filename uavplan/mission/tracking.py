@@ -8,7 +8,7 @@ scenario's clearance plus the margin give a track that clears it by the clearanc
 
 Defaults, measured on the SITLs in ``../shared`` with ``scripts/sitl_flights.py``
 (largest 3D distance of the flown track from the mission's legs, default speeds, no
-wind; the README has the figures): ArduPilot Copter up to 0.90 m, PX4 up to 1.34 m;
+wind; the README has the figures): ArduPilot Copter up to 0.92 m, PX4 up to 1.39 m;
 :data:`TRACK_MARGINS` adds about half of that again. A real airframe in wind strays
 more: measure yours (``uavplan check-flight --mission``) and set ``--track-margin``.
 """
