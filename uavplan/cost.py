@@ -409,10 +409,39 @@ class SolidCost:
         segment, zone = self._candidates(mid, 0.5 * lengths[:-1])
         if not len(segment):
             return np.zeros(0), segment
-        a = xyz[:, segment].T
-        b = a + steps[:, segment].T
+        # An exact lower bound first: the plan-view distance to the solid's enclosing
+        # circle with the height gap to its floor..ceiling. Pairs it puts at least I away
+        # have depth 0 and skip the exact distance.
+        center, radius = self._circles
+        a, d = xyz[:, segment], steps[:, segment]
+        to = center[:, zone] - a[:2]
+        dd = d[0] * d[0] + d[1] * d[1]
+        t = np.clip(np.divide(to[0] * d[0] + to[1] * d[1], dd, out=np.zeros_like(dd),
+                              where=dd > 0.0), 0.0, 1.0)
+        plan_view = np.maximum(np.hypot(to[0] - t * d[0], to[1] - t * d[1]) - radius[zone], 0.0)
+        z_low = np.minimum(a[2], a[2] + d[2])
+        z_high = np.maximum(a[2], a[2] + d[2])
+        height = np.maximum(np.maximum(self.shape.floors[zone] - z_high,
+                                       z_low - self.shape.ceilings[zone]), 0.0)
+        near = np.flatnonzero(plan_view * plan_view + height * height
+                              < self.inflate * self.inflate * (1.0 + 1e-9) + 1e-12)
+        segment, zone = segment[near], zone[near]
+        a = a[:, near].T
+        b = a + d[:, near].T
         clear = self.shape.pair_clearance(a, b, zone)
         return np.maximum(self.inflate - clear, 0.0) / self._scale[zone], segment
+
+    @cached_property
+    def _circles(self) -> tuple[np.ndarray, np.ndarray]:
+        """(2, n) centres and (n,) radii of circles holding each solid's footprint."""
+        shape = self.shape
+        if hasattr(shape, "vertices"):
+            center = 0.5 * (shape.vertices.min(axis=1) + shape.vertices.max(axis=1))
+            radius = np.sqrt(((shape.vertices - center[:, None]) ** 2).sum(axis=2)).max(axis=1)
+            radius = radius * (1.0 + 1e-12) + 1e-9
+        else:
+            center, radius = shape.centers, shape.radii
+        return np.ascontiguousarray(center.T), radius
 
     def _candidates(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
         remaining = np.flatnonzero(~np.isnan(mid[0]))

@@ -104,6 +104,15 @@ def surface_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray
 
 def point_segment_distance(p, a, b) -> np.ndarray:
     """Distance from points ``p`` to segments a->b (broadcast, last axis 2 or 3)."""
+    if p.shape[-1] == 2 and a.shape[-1] == 2:  # plan view, per component: no reductions
+        dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+        px, py = p[..., 0] - a[..., 0], p[..., 1] - a[..., 1]
+        dd = dx * dx + dy * dy
+        t = (px * dx + py * dy) / np.where(dd > 0.0, dd, np.inf)  # a point: t = 0
+        np.clip(t, 0.0, 1.0, out=t)
+        px -= t * dx
+        py -= t * dy
+        return np.sqrt(px * px + py * py)
     d = b - a
     dd = (d * d).sum(axis=-1)
     t = np.clip(np.divide(((p - a) * d).sum(axis=-1), dd, out=np.zeros(np.broadcast(dd, p[..., 0]
@@ -704,27 +713,32 @@ _BLOCK = 64  # polyline segments per box prune
 
 
 def _pruned_min(points: np.ndarray, shape, near: float) -> float:
-    """Exact min clearance of a polyline to ``shape``'s solids, testing only the solids whose
-    box comes within the current bound of each block's box (the bound grows only while
-    no solid is that close)."""
+    """Exact min clearance of a polyline to ``shape``'s solids, testing only the (segment,
+    solid) pairs whose block of segments has a box within the current bound of the
+    solid's box; the bound starts at ``near`` and grows only while no solid is that
+    close, so the result is exact. All blocks at once: no loop over blocks or solids."""
     low_z, high_z = shape.boxes()
-    starts = np.arange(0, len(points) - 1, _BLOCK)
-    low = np.array([points[i: i + _BLOCK + 1].min(axis=0) for i in starts])
-    high = np.array([points[i: i + _BLOCK + 1].max(axis=0) for i in starts])
+    n_seg = len(points) - 1
+    starts = np.arange(0, n_seg, _BLOCK)
+    ends = np.minimum(starts + _BLOCK, n_seg)
+    low = np.minimum.reduceat(points[:-1], starts)
+    low = np.minimum(low, np.minimum.reduceat(points[1:], starts))
+    high = np.maximum(np.maximum.reduceat(points[:-1], starts),
+                      np.maximum.reduceat(points[1:], starts))
+    gap = np.maximum(low[:, None] - high_z[None], 0.0) + np.maximum(low_z[None] - high[:, None],
+                                                                    0.0)
+    gap = np.sqrt(np.einsum("bzk,bzk->bz", gap, gap))  # (blocks, solids)
     bound = near
     while True:
-        best = math.inf
-        for i, lo, hi in zip(starts, low, high, strict=True):
-            gap = np.maximum(lo - high_z, 0.0) + np.maximum(low_z - hi, 0.0)
-            close = np.flatnonzero(np.sqrt(np.einsum("ij,ij->i", gap, gap)) < min(best, bound))
-            if not len(close):
-                continue
-            block = points[i: i + _BLOCK + 1]
-            n = len(block) - 1
-            seg = np.repeat(np.arange(n), len(close))
-            zone = np.tile(close, n)
-            best = min(best, float(shape.pair_clearance(block[:-1][seg], block[1:][seg],
-                                                        zone).min()))
+        block, zone = np.nonzero(gap < bound)
+        if len(block):
+            count = (ends - starts)[block]
+            seg = np.repeat(starts[block], count) + (
+                np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count))
+            best = float(shape.pair_clearance(points[:-1][seg], points[1:][seg],
+                                              np.repeat(zone, count)).min())
+        else:
+            best = math.inf
         if best < bound or not math.isfinite(bound):
             return best
         bound = bound * 8.0 if bound < 1e12 else math.inf
