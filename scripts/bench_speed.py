@@ -17,6 +17,11 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
    10,000 tiny ones (2-10 cm, clearance 0.5 m), and 10,000 tiny ones packed into a
    20 m cube on the straight line: default settings, goal <= 10 s on one core; the
    mission export (reduction and flown-leg check) is timed too.
+4. Issue 11's airspace goal: a 10 km x 10 km x 150 m scene with 1,000 polygon prisms
+   (32 vertices) and 1,000 vertical cylinders (radius 10-50 m, ground to 20-250 m,
+   clearance 5 m), default settings (goal <= 5 s on one core), n-PSO 100 x 100 on the
+   exact solids, and the same n-PSO with each solid replaced by a sphere of its radius
+   at the same place (per-zone speed of the solid kernel against the sphere kernel).
 
 Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
 ``--profile`` adds a cProfile of the case-10 plan.
@@ -46,6 +51,7 @@ REPEATS = 3  # the fast timings are the best of this many runs
 SCALE_COUNTS = (100, 300, 1000)
 SCALE_SIDE = 5000.0  # m
 SCALE_HEIGHT = 150.0  # m
+AIRSPACE_SIDE = 10_000.0  # m
 DENSE_KINDS = ("spheres", "tiny", "cluster")
 
 
@@ -104,6 +110,58 @@ def main() -> None:
             line += (f"; export {time.perf_counter() - began:.3f} s,"
                      f" {len(exported.mission.items)} items")
         print(line)
+
+    print("airspace: 10 km x 10 km x 150 m, 1,000 prisms (32 vertices) + 1,000 cylinders")
+    scene = airspace_scene()
+    spheres = airspace_scene(solids=False)
+    for label, kwargs, which in (("default", {}, scene), ("n-PSO", {"algorithm": "npso"}, scene),
+                                 ("as spheres", {"algorithm": "npso"}, spheres)):
+        began = time.perf_counter()
+        result = plan(which, **kwargs)
+        took = time.perf_counter() - began
+        print(f"  {label:10s} {took:7.3f} s  M = {result.sample_count}"
+              f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
+              f"  length {result.length:6.0f} m  min clearance {result.min_clearance:7.2f} m"
+              f"  ({result.algorithm}, {result.curve})")
+
+def airspace_scene(count: int = 1000, seed: int = 7, solids: bool = True) -> Scenario:
+    """``count`` seeded prisms (32 vertices) and ``count`` cylinders, radius 10-50 m, from
+    the ground to 20-250 m, in a 10 km x 10 km x 150 m box; with ``solids`` False each is
+    a sphere of its radius centred at half its ceiling's height instead."""
+    side, height = AIRSPACE_SIDE, SCALE_HEIGHT
+    rng = np.random.default_rng([seed, count])
+    start, goal = np.array([100.0, 100.0, 30.0]), np.array([side - 100, side - 100, 60.0])
+
+    def placed(n: int) -> tuple[np.ndarray, np.ndarray]:
+        xy, r = rng.uniform(0, side, (n, 2)), rng.uniform(10.0, 50.0, n)
+
+        def bad(xy: np.ndarray) -> np.ndarray:
+            return ((np.linalg.norm(xy - start[:2], axis=1) < r + 30)
+                    | (np.linalg.norm(xy - goal[:2], axis=1) < r + 30))
+
+        while bad(xy).any():
+            xy[bad(xy)] = rng.uniform(0, side, (int(bad(xy).sum()), 2))
+        return xy, r
+
+    nfz = []
+    xy, r = placed(count)
+    for c, radius, top in zip(xy, r, rng.uniform(20.0, 250.0, count), strict=True):
+        nfz.append({"shape": "cylinder", "center": c.tolist(), "radius": float(radius),
+                    "ceiling": float(top)} if solids else
+                   {"center": [*c.tolist(), top / 2], "radius": float(radius)})
+    xy, r = placed(count)
+    for c, radius, top in zip(xy, r, rng.uniform(20.0, 250.0, count), strict=True):
+        angle = np.sort(rng.uniform(0, 2 * np.pi, 32))
+        reach = radius * rng.uniform(0.6, 1.0, 32)
+        polygon = c + np.column_stack([reach * np.cos(angle), reach * np.sin(angle)])
+        nfz.append({"shape": "prism", "polygon": polygon.tolist(), "ceiling": float(top)}
+                   if solids else {"center": [*c.tolist(), top / 2], "radius": float(radius)})
+    return parse_scenario({
+        "name": f"airspace-{2 * count}",
+        "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+        "bounds": {"min": [0, 0, 0], "max": [side, side, height]},
+        "start": start.tolist(), "goal": goal.tolist(), "nfz": nfz, "clearance": 5.0,
+    }, source=f"<airspace-{2 * count}>")
 
 
 def dense_scene(kind: str, count: int = 10_000, seed: int = 3) -> Scenario:

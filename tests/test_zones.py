@@ -261,3 +261,13 @@ def test_geojson_shows_true_footprints_and_limits(mixed_mission, tmp_path):
     assert triangle["properties"]["bottom_m_above_origin"] == 5.0
     assert triangle["properties"]["top_m_above_origin"] is None  # no ceiling
     assert zones[0]["properties"]["top_m_above_origin"] == 70.0
+
+
+def test_polyline_clearance_is_the_least_exact_leg_clearance():
+    """The pruned polyline clearance (planner feasibility) equals the brute-force minimum."""
+    s = parse_scenario(MIXED)
+    rng = np.random.default_rng(RNG_SEED + 3)
+    for _ in range(5):
+        points = np.cumsum(rng.normal(0, 6, (300, 3)), axis=0) + [100, 100, 30]
+        brute = float(s.zones.clearance(points[:-1], points[1:]).min())
+        assert s.zones.polyline_clearance(points, near=0.5) == pytest.approx(brute, abs=1e-12)

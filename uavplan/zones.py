@@ -705,7 +705,8 @@ class Zones:
         for shape in (self.cylinders, self.prisms):
             if not len(shape.index):
                 continue
-            best = min(best, _pruned_min(points, shape, min(best, max(near, 1e-3))))
+            bound = max(min(best, near), 1e-3)  # positive: the search bound only grows
+            best = min(best, _pruned_min(points, shape, bound))
         return float(best)
 
 
