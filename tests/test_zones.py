@@ -271,3 +271,56 @@ def test_polyline_clearance_is_the_least_exact_leg_clearance():
         points = np.cumsum(rng.normal(0, 6, (300, 3)), axis=0) + [100, 100, 30]
         brute = float(s.zones.clearance(points[:-1], points[1:]).min())
         assert s.zones.polyline_clearance(points, near=0.5) == pytest.approx(brute, abs=1e-12)
+
+
+def _random_mixed_scene(seed: int) -> dict:
+    """A seeded 300 m scene with spheres, cylinders and prisms (some low enough to overfly)."""
+    rng = np.random.default_rng([RNG_SEED, seed])
+    start, goal = [10.0, 10.0, 10.0], [290.0, 280.0, 25.0]
+    zones = []
+    while len(zones) < 12:
+        c = rng.uniform(40, 260, 2)
+        r = float(rng.uniform(8, 30))
+        if min(np.hypot(*(c - start[:2])), np.hypot(*(c - goal[:2]))) < r + 15:
+            continue
+        top = float(rng.uniform(15, 90))
+        kind = len(zones) % 3
+        if kind == 0:
+            zones.append({"center": [*c.tolist(), float(rng.uniform(5, 50))], "radius": r})
+        elif kind == 1:
+            zones.append({"shape": "cylinder", "center": c.tolist(), "radius": r, "ceiling": top})
+        else:
+            zones.append({"shape": "prism", "polygon": (c + _star(rng, 9, 0.5 * r, r)).tolist(),
+                          "floor": float(rng.uniform(0, 5)), "ceiling": top})
+    return scene(bounds={"min": [0, 0, 0], "max": [300, 300, 70]}, start=start, goal=goal,
+                 nfz=zones, clearance=1.5, planner={"particles": 40, "iterations": 40,
+                                                    "seed": seed})
+
+
+def test_feasible_mixed_plans_export_and_every_leg_passes_shapely():
+    """feasible => exported (no exit 4) => every flown leg clears every solid by the
+    clearance, judged by shapely on dense samples (issue 11's 0-unsafe-legs goal)."""
+    exported_count = 0
+    for seed in range(6):
+        data = _random_mixed_scene(seed)
+        s = parse_scenario(data)
+        result = plan(s, algorithm="npso")
+        if not result.feasible:
+            continue
+        mission = export_mission(result.path, s, ExportSettings()).mission
+        exported_count += 1
+        route = flown_route(mission, s).points
+        for zone in data["nfz"]:
+            kind = zone.get("shape", "sphere")
+            for a, b in zip(route[:-1], route[1:], strict=True):
+                if kind == "sphere":
+                    t = np.linspace(0, 1, 1001)[:, None]
+                    gap = np.linalg.norm(a + t * (b - a) - zone["center"], axis=1).min()
+                    assert gap - zone["radius"] >= s.clearance - 1e-6
+                    continue
+                footprint = (shapely.Polygon(zone["polygon"]) if kind == "prism" else
+                             shapely.Point(zone["center"]).buffer(zone["radius"], 256))
+                ref, step = _oracle(a, b, footprint, zone.get("floor", 0.0),
+                                    zone.get("ceiling", np.inf), samples=1001)
+                assert ref + step >= s.clearance - 1e-6
+    assert exported_count >= 5  # all 6 seeds here; one may differ by platform rounding
