@@ -324,3 +324,17 @@ def test_feasible_mixed_plans_export_and_every_leg_passes_shapely():
                                     zone.get("ceiling", np.inf), samples=1001)
                 assert ref + step >= s.clearance - 1e-6
     assert exported_count >= 5  # all 6 seeds here; one may differ by platform rounding
+
+
+def test_prisms_of_very_different_sizes_are_grouped_without_changing_a_distance():
+    rng = np.random.default_rng(RNG_SEED + 4)
+    polygons = [_star(rng, 3, 5, 10), _star(rng, 300, 20, 30) + 50, _star(rng, 6, 5, 9) - 40]
+    together = Prisms.from_polygons(np.arange(3), polygons, [0.0, 5.0, 0.0], [20.0, 40.0, np.inf])
+    assert [len(g.counts) for g in together.groups()] == [1, 1, 1]
+    assert [g.vertices.shape[1] for g in together.groups()] == [3, 6, 300]
+    a = rng.uniform(-80, 100, (50, 3))
+    b = a + rng.normal(0, 30, (50, 3))
+    mixed = together.clearance(a, b)
+    for j, polygon in enumerate(polygons):
+        alone = Prisms.from_polygons([0], [polygon], [together.floors[j]], [together.ceilings[j]])
+        np.testing.assert_array_equal(mixed[:, j], alone.clearance(a, b)[:, 0])

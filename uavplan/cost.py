@@ -496,8 +496,11 @@ def solid_costs(zones, inflate: float, bounds_min: np.ndarray, bounds_max: np.nd
         gap = np.maximum(np.asarray(bounds_min) - high, 0.0) + np.maximum(
             low - np.asarray(bounds_max), 0.0)
         near = np.einsum("ij,ij->i", gap, gap) < inflate * inflate
-        if near.any():
-            out.append(SolidCost(shape.take(near), inflate, np.asarray(bounds_min, float),
+        if not near.any():
+            continue
+        kept = shape.take(near)
+        for part in (kept.groups() if hasattr(kept, "groups") else [kept]):  # prisms by size
+            out.append(SolidCost(part, inflate, np.asarray(bounds_min, float),
                                  np.asarray(bounds_max, float)))
     return tuple(out)
 

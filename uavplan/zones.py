@@ -424,8 +424,30 @@ class Prisms:
                    np.asarray(floors, float), np.asarray(ceilings, float))
 
     def take(self, keep: np.ndarray) -> Prisms:
-        return Prisms(self.index[keep], self.vertices[keep], self.counts[keep],
+        """The prisms ``keep`` picks, padded only to their own largest vertex count."""
+        counts = self.counts[keep]
+        width = int(counts.max()) if len(counts) else self.vertices.shape[1]
+        return Prisms(self.index[keep], self.vertices[keep][:, :width], counts,
                       self.floors[keep], self.ceilings[keep])
+
+    @cached_property
+    def _groups(self) -> tuple[np.ndarray, np.ndarray, list[Prisms]]:
+        """Prisms grouped by vertex count within 2x (3-4, 5-8, 9-16, ...), so a few large
+        polygons do not pad every small one: group (k,), position in it (k,), groups."""
+        level = np.ceil(np.log2(np.maximum(self.counts, 3))).astype(np.intp)
+        levels = np.unique(level)
+        group = np.searchsorted(levels, level)
+        position = np.empty(len(level), np.intp)
+        subsets = []
+        for g in range(len(levels)):
+            members = np.flatnonzero(group == g)
+            position[members] = np.arange(len(members))
+            subsets.append(self.take(members))
+        return group, position, subsets
+
+    def groups(self) -> list[Prisms]:
+        """The prisms as sets of similar vertex counts (one set when they all are)."""
+        return self._groups[2] if len(self._groups[2]) > 1 else [self]
 
     @cached_property
     def _pad(self) -> np.ndarray:
@@ -512,6 +534,19 @@ class Prisms:
         return np.hypot(plan, _height_gap(p[:, 2], lo, hi))
 
     def pair_clearance(self, a, b, zone) -> np.ndarray:
+        """Signed clearance (P,) of segment a[p]->b[p] to prism zone[p]; each group of
+        similar vertex counts in one pass."""
+        group, position, subsets = self._groups
+        if len(subsets) == 1:
+            return self._pair_clearance(a, b, zone)
+        out = np.empty(len(a))
+        for g, subset in enumerate(subsets):
+            sel = np.flatnonzero(group[zone] == g)
+            if len(sel):
+                out[sel] = subset._pair_clearance(a[sel], b[sel], position[zone[sel]])
+        return out
+
+    def _pair_clearance(self, a, b, zone) -> np.ndarray:
         return self.pair_distance(a, b, zone) - np.maximum(self.depth(a, zone),
                                                            self.depth(b, zone))
 
