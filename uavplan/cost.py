@@ -30,6 +30,7 @@ distance; every other pair has depth 0.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -105,32 +106,9 @@ class SwarmCost:
         return np.maximum(0.0, 1.0 - dist / self.radii[zone]), segment
 
     def _candidates(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(segment, zone) pairs that may touch, for midpoints (3, N) and half-lengths (N,).
-
-        NaN midpoints (the steps between two paths) have no pairs. A segment goes to
-        the finest grid of :attr:`_grids` whose cell lists cover its half length
-        and midpoint; a segment no grid covers is tested against all zones by
-        :meth:`_reaching`. Each segment is judged by exactly one of them.
-        """
-        if not self._grids:
-            return self._reaching(mid, half)  # NaN midpoints fail its test
-        remaining = np.flatnonzero(~np.isnan(mid[0]))
-        segments, zones = [], []
-        for grid in self._grids:
-            cell, fits = grid.locate(mid[:, remaining], half[remaining])
-            which, zone = grid.listed(cell[fits])
-            segments.append(remaining[fits][which])
-            zones.append(zone)
-            remaining = remaining[~fits]
-            if len(remaining) == 0:
-                break
-        if len(remaining):
-            rest_segment, rest_zone = self._reaching(mid[:, remaining], half[remaining])
-            segments.append(remaining[rest_segment])
-            zones.append(rest_zone)
-        if len(segments) == 1:
-            return segments[0], zones[0]
-        return np.concatenate(segments), np.concatenate(zones)
+        """(segment, zone) pairs that may touch, for midpoints (3, N) and half-lengths (N,):
+        :func:`grid_pairs` over :attr:`_grids`, the rest by :meth:`_reaching`."""
+        return grid_pairs(self._grids, self._reaching, mid, half)
 
     def _reaching(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment, zone) pairs whose midpoint is within R_i + half-length, by one product."""
@@ -199,6 +177,38 @@ class SwarmCost:
     def _grid(self) -> ZoneGrid | None:
         """The finest grid, or None."""
         return self._grids[0] if self._grids else None
+
+
+def grid_pairs(
+    grids: list, reaching: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+    mid: np.ndarray, half: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(segment, zone) pairs that may touch, for midpoints (3, N) and half-lengths (N,) m.
+
+    NaN midpoints (the steps between two paths) have no pairs. A segment goes to the
+    finest of ``grids`` (finest first) whose cell lists cover its half length and
+    midpoint; a segment no grid covers is tested against all zones by ``reaching``.
+    Each segment is judged by exactly one of them.
+    """
+    if not grids:
+        return reaching(mid, half)  # NaN midpoints fail its test
+    remaining = np.flatnonzero(~np.isnan(mid[0]))
+    segments, zones = [], []
+    for grid in grids:
+        cell, fits = grid.locate(mid[:, remaining], half[remaining])
+        which, zone = grid.listed(cell[fits])
+        segments.append(remaining[fits][which])
+        zones.append(zone)
+        remaining = remaining[~fits]
+        if len(remaining) == 0:
+            break
+    if len(remaining):
+        rest_segment, rest_zone = reaching(mid[:, remaining], half[remaining])
+        segments.append(remaining[rest_segment])
+        zones.append(rest_zone)
+    if len(segments) == 1:
+        return segments[0], zones[0]
+    return np.concatenate(segments), np.concatenate(zones)
 
 
 @dataclass(frozen=True, eq=False)
@@ -444,23 +454,7 @@ class SolidCost:
         return np.ascontiguousarray(center.T), radius
 
     def _candidates(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
-        remaining = np.flatnonzero(~np.isnan(mid[0]))
-        segments, zones = [], []
-        for grid in self._grids:
-            cell, fits = grid.locate(mid[:, remaining], half[remaining])
-            which, zone = grid.listed(cell[fits])
-            segments.append(remaining[fits][which])
-            zones.append(zone)
-            remaining = remaining[~fits]
-            if len(remaining) == 0:
-                break
-        if len(remaining):
-            seg, zone = self._reaching(mid[:, remaining], half[remaining])
-            segments.append(remaining[seg])
-            zones.append(zone)
-        if not segments:
-            return np.zeros(0, np.intp), np.zeros(0, np.intp)
-        return np.concatenate(segments), np.concatenate(zones)
+        return grid_pairs(self._grids, self._reaching, mid, half)
 
     def _reaching(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
         """(segment, zone) pairs whose midpoint is within half its length of an inflated box."""
