@@ -14,11 +14,12 @@ from pathlib import Path
 
 import pytest
 import sitl
-from upload_support import rally_points, uavplan
+from upload_support import mission as model_mission
+from upload_support import rally_points, uavplan, waypoints
 
 from uavplan.flightlog import read_track
 from uavplan.link.storage import differences
-from uavplan.link.upload import download_mission
+from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.item import (
@@ -91,6 +92,26 @@ def _consecutive_uploads(tmp_path: Path, vehicle: sitl.Sitl, firmware: str) -> N
         assert (" 0 fence" not in said and " fence" in said) == with_fence
         assert (", 2 rally" in said) == (path == rally_file)
         _vehicle_holds(path, vehicle.url, firmware, fence=with_fence)
+    _storage_model_holds(vehicle, firmware)
+
+
+def _storage_model_holds(vehicle: sitl.Sitl, firmware: str) -> None:
+    """Items at resolutions and with params the vehicle does not keep (millimetre
+    altitudes, a 2.5 s hold, waypoint params 2-4, NaN yaw) verify against
+    uavplan.link.storage's model, and what comes back is what the model says."""
+    first = waypoints(4)
+    probe = [replace(first[0], z=10.009), replace(first[1], z=26.929, param1=2.5, param2=1.5,
+                                                  param3=0.7, param4=45.0), *first[2:]]
+    mission = replace(model_mission(), items=probe, fence=[], rally=[])
+    upload_mission(mission, parse_url(vehicle.url), timeout=30)  # verified, or it raises
+    held = download_mission(parse_url(vehicle.url), timeout=30).items
+    if firmware == "ardupilot":  # centimetres, truncated; whole seconds; params 2-4 dropped
+        assert abs(held[0].z - 10.0) < 1e-5 and abs(held[1].z - 26.92) < 1e-5  # float32
+        assert held[1].param1 == 2.0
+        assert held[1].params[1:] == (0.0, 0.0, 0.0)
+    else:  # float32 altitudes; waypoint param3 dropped
+        assert abs(held[1].z - 26.929) < 1e-5 and held[1].param3 == 0.0
+        assert (held[1].param1, held[1].param2) == (2.5, 1.5)
 
 
 def _fly_and_check(tmp_path: Path, vehicle: sitl.Sitl, mission_file: Path,
