@@ -211,6 +211,19 @@ def grid_pairs(
     return np.concatenate(segments), np.concatenate(zones)
 
 
+def _cell_boxes(first: np.ndarray, size: np.ndarray, total: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every cell of every zone's box of cells: (zone, ix, iy, iz), one row per cell, for
+    boxes starting at cell ``first`` (n, 3) of ``size`` (n, 3) cells, ``total`` per zone."""
+    zone = np.repeat(np.arange(len(first)), total)
+    offset = np.arange(len(zone)) - np.repeat(np.cumsum(total) - total, total)
+    iz = first[zone, 2] + offset % size[zone, 2]
+    offset //= size[zone, 2]
+    iy = first[zone, 1] + offset % size[zone, 1]
+    ix = first[zone, 0] + offset // size[zone, 1]
+    return zone, ix, iy, iz
+
+
 @dataclass(frozen=True, eq=False)
 class ZoneGrid:
     """Cubic cells over the bounds listing the zones a short segment may touch.
@@ -266,13 +279,7 @@ class ZoneGrid:
             if total.sum() <= _GRID_MAX_ENTRIES:
                 break
             side *= _GRID_GROWTH
-        first = first.astype(np.intp)
-        zone = np.repeat(np.arange(n), total)
-        offset = np.arange(len(zone)) - np.repeat(np.cumsum(total) - total, total)
-        iz = first[zone, 2] + offset % size[zone, 2]
-        offset //= size[zone, 2]
-        iy = first[zone, 1] + offset % size[zone, 1]
-        ix = first[zone, 0] + offset // size[zone, 1]
+        zone, ix, iy, iz = _cell_boxes(first.astype(np.intp), size, total)
         index = np.column_stack([ix, iy, iz])
         low = origin + side * index
         gap = np.maximum(low - centers[zone], 0.0)
@@ -325,13 +332,7 @@ class ZoneGrid:
             if total.sum() <= _GRID_MAX_ENTRIES:
                 break
             side *= _GRID_GROWTH
-        first = first.astype(np.intp)
-        zone = np.repeat(np.arange(n), total)
-        offset = np.arange(len(zone)) - np.repeat(np.cumsum(total) - total, total)
-        iz = first[zone, 2] + offset % size[zone, 2]
-        offset //= size[zone, 2]
-        iy = first[zone, 1] + offset % size[zone, 1]
-        ix = first[zone, 0] + offset // size[zone, 1]
+        zone, ix, iy, iz = _cell_boxes(first.astype(np.intp), size, total)
         cell_low = origin + side * np.column_stack([ix, iy, iz])
         gap = np.maximum(cell_low - high[zone], 0.0)
         gap += np.maximum(low[zone] - (cell_low + side), 0.0)
