@@ -6,6 +6,12 @@ import json
 from pathlib import Path
 
 import pytest
+from mavsdk.component_type import ComponentType
+from mavsdk.mavsdk import Configuration, Mavsdk
+from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
+from pymavlink.dialects.v20 import common as mavlink
+
+AUTOPILOT = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
 
 
 def scene(**changes) -> dict:
@@ -42,3 +48,23 @@ def write_scene(tmp_path: Path):
         return path
 
     return write
+
+
+@pytest.fixture(scope="session")
+def importers():
+    """MAVSDK MissionRaw plugins bound to a raw-connection 'vehicle' of each firmware."""
+    sdks, plugins = [], {}
+    for firmware, autopilot in AUTOPILOT.items():
+        sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        sdk.add_any_connection("raw://")
+        encoder = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        heartbeat = encoder.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0,
+                                             mavlink.MAV_STATE_STANDBY)
+        sdk.pass_received_raw_bytes(heartbeat.pack(encoder))
+        system = sdk.first_autopilot(5.0)
+        assert system is not None
+        plugins[firmware] = MissionRaw(system)
+        sdks.append(sdk)
+    yield plugins
+    for sdk in sdks:
+        sdk.destroy()

@@ -13,9 +13,6 @@ import shapely
 from click.testing import CliRunner
 from conftest import scene
 from geographiclib.geodesic import Geodesic
-from mavsdk.component_type import ComponentType
-from mavsdk.mavsdk import Configuration, Mavsdk
-from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
 from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan.cli import main
@@ -146,7 +143,7 @@ def test_bad_time_is_exit_2():
     assert result.exit_code == 2 and "--at: 'tomorrow' is not an ISO 8601" in result.stderr
 
 
-def test_zone_files_round_trip_to_the_plan_fence_and_mavsdk(tmp_path):
+def test_zone_files_round_trip_to_the_plan_fence_and_mavsdk(tmp_path, importers):
     out = tmp_path / "irchel.plan"
     result = CliRunner().invoke(main, ["plan", str(EXAMPLE), "-o", str(out), "--geofence",
                                        "--firmware", "px4", "--particles", "60",
@@ -159,16 +156,7 @@ def test_zone_files_round_trip_to_the_plan_fence_and_mavsdk(tmp_path):
     assert len(fence["polygons"]) == len(prisms) > 0
     assert {p["inclusion"] for p in fence["polygons"]} == {False}
     assert len(fence["circles"]) == s.nfz_count - len(skipped) - len(prisms)
-    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-    try:
-        sdk.add_any_connection("raw://")
-        encoder = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-        sdk.pass_received_raw_bytes(encoder.heartbeat_encode(
-            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0,
-            mavlink.MAV_STATE_STANDBY).pack(encoder))
-        imported = MissionRaw(sdk.first_autopilot(5.0)).import_qgroundcontrol_mission(str(out))
-    finally:
-        sdk.destroy()
+    imported = importers["px4"].import_qgroundcontrol_mission(str(out))
     vertex = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
     polygons = [i for i in imported.geofence_items if i.command == vertex]
     assert len(polygons) == sum(len(p["polygon"]) for p in fence["polygons"])

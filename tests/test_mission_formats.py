@@ -10,9 +10,6 @@ import numpy as np
 import pytest
 from conftest import scene
 from geographiclib.geodesic import Geodesic
-from mavsdk.component_type import ComponentType
-from mavsdk.mavsdk import Configuration, Mavsdk
-from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
 from pymavlink import mavwp
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -27,7 +24,6 @@ from uavplan.mission.model import Home
 # Files store the float-coordinate frames; MISSION_ITEM_INT uses the _INT ones.
 INT_FRAME = {mavlink.MAV_FRAME_GLOBAL: mavlink.MAV_FRAME_GLOBAL_INT,
              mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT: mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT}
-AUTOPILOT = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
 SCENE = parse_scenario(scene(nfz=[
     {"center": [50, 50, 15], "radius": 12},
     {"center": [30, 70, 20], "radius": 8},
@@ -46,26 +42,6 @@ def planned():
 def _export(planned, **settings):
     geofence = settings.pop("geofence", False)
     return export_mission(planned.path, SCENE, ExportSettings(**settings), geofence).mission
-
-
-@pytest.fixture(scope="module")
-def importers():
-    """MAVSDK MissionRaw plugins bound to a raw-connection 'vehicle' of each firmware."""
-    sdks, plugins = [], {}
-    for firmware, autopilot in AUTOPILOT.items():
-        sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-        sdk.add_any_connection("raw://")
-        encoder = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-        heartbeat = encoder.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0,
-                                             mavlink.MAV_STATE_STANDBY)
-        sdk.pass_received_raw_bytes(heartbeat.pack(encoder))
-        system = sdk.first_autopilot(5.0)
-        assert system is not None
-        plugins[firmware] = MissionRaw(system)
-        sdks.append(sdk)
-    yield plugins
-    for sdk in sdks:
-        sdk.destroy()
 
 
 def _f32(value: float) -> float:

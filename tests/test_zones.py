@@ -11,9 +11,6 @@ import pytest
 import shapely
 from click.testing import CliRunner
 from conftest import scene
-from mavsdk.component_type import ComponentType
-from mavsdk.mavsdk import Configuration, Mavsdk
-from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
 from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan import parse_scenario
@@ -194,7 +191,7 @@ def test_mixed_shapes_plan_export_and_pass_an_independent_check(mixed_mission):
             assert ref + step >= need
 
 
-def test_fence_round_trips_through_the_plan_file_and_mavsdk(mixed_mission, tmp_path):
+def test_fence_round_trips_through_the_plan_file_and_mavsdk(mixed_mission, tmp_path, importers):
     s, exported = mixed_mission
     mission = exported.mission
     fenced = set(range(s.nfz_count)) - set(exported.fence_skipped)
@@ -217,17 +214,7 @@ def test_fence_round_trips_through_the_plan_file_and_mavsdk(mixed_mission, tmp_p
     sizes = [len(s.zones.to_dicts()[zone]["polygon"]) for zone in prisms]
     assert counts == [float(n) for n in sizes for _ in range(n)]  # param1 = vertex count
     assert read_mission(path).fence == mission.fence
-    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-    try:
-        sdk.add_any_connection("raw://")
-        encoder = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-        sdk.pass_received_raw_bytes(encoder.heartbeat_encode(
-            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0,
-            mavlink.MAV_STATE_STANDBY).pack(encoder))
-        system = sdk.first_autopilot(5.0)
-        imported = MissionRaw(system).import_qgroundcontrol_mission(str(path))
-    finally:
-        sdk.destroy()
+    imported = importers["px4"].import_qgroundcontrol_mission(str(path))
     theirs = imported.geofence_items
     assert [(i.command, i.x, i.y, i.param1) for i in theirs] == [
         (i.command, i.x, i.y, float(np.float32(i.param1))) for i in mission.fence]
