@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import scene
 
+from uavplan import exact
 from uavplan.exact import planar_optimum, shortest_route
 from uavplan.flyable import polyline_clearance
 from uavplan.scenario import parse_scenario
@@ -93,3 +94,26 @@ def test_planar_scenario_optimum_and_its_polyline_clear_the_zones():
     assert 2.05 - 1e-9 <= gap < 2.06
     assert np.all(route.points[:, 2] == 10)
     assert np.allclose(route.points[[0, -1]], [s.start, s.goal])
+
+
+def test_walked_segment_check_matches_every_pair(monkeypatch):
+    """The grid-walked blocking test (many discs) finds the same routes as testing every
+    segment against every disc (few discs), on random fields with and without walls."""
+    rng = np.random.default_rng(11)
+    start, goal = np.array([1.0, 1.0]), np.array([99.0, 99.0])
+    walls = [[1, 0, 100], [-1, 0, 0], [0, 1, 100], [0, -1, 0]]
+    cases = []
+    for trial in range(40):
+        n = int(rng.integers(5, 90))
+        centers, radii = rng.uniform(0, 100, (n, 2)), rng.uniform(0.5, 12, n)
+        clear = ((np.hypot(*(centers - start).T) > radii)
+                 & (np.hypot(*(centers - goal).T) > radii))
+        cases.append((centers[clear], radii[clear], walls if trial % 2 else None))
+    dense = [shortest_route(start, goal, c, r, w) for c, r, w in cases]
+    monkeypatch.setattr(exact, "_DENSE_PAIRS", 0)
+    walked = [shortest_route(start, goal, c, r, w) for c, r, w in cases]
+    assert sum(route is None for route in dense) < len(cases)
+    for a, b in zip(dense, walked, strict=True):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert b.length == pytest.approx(a.length, abs=1e-9)

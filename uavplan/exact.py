@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 TOL = 1e-9  # m: a tangent touching a disc to within this is not blocked by it
+_DENSE_PAIRS = 1 << 21  # segment-disc pairs below which every pair is tested
+_GRID_ENTRIES = 1 << 22  # most (disc, cell) entries of a disc grid
 _TWO_PI = 2.0 * math.pi
 
 
@@ -75,15 +77,17 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
     n = len(radii)
 
     # --- nodes: start (0), goal (1), tangent points on circles --------------------
-    node_circle = [-1, -1]
-    node_angle = [0.0, 0.0]
+    node_circle = [np.array([-1, -1])]
+    node_angle = [np.zeros(2)]
     seg_a, seg_b, seg_own = [], [], []  # segment edges as node pairs + circles to skip
+    count = [2]
 
     def add_node(circle: np.ndarray, angle: np.ndarray) -> np.ndarray:
-        first = len(node_circle)
-        node_circle.extend(circle.tolist())
-        node_angle.extend(angle.tolist())
-        return np.arange(first, first + len(circle))
+        first = count[0]
+        node_circle.append(circle)
+        node_angle.append(angle)
+        count[0] += len(circle)
+        return np.arange(first, count[0])
 
     # start/goal tangents
     for index, point in ((0, start), (1, goal)):
@@ -121,8 +125,8 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
                 seg_b.append(b)
                 seg_own.append(np.column_stack([i[ok], j[ok]]))
 
-    node_circle = np.array(node_circle, dtype=np.intp)
-    node_angle = np.array(node_angle, dtype=float)
+    node_circle = np.concatenate(node_circle).astype(np.intp)
+    node_angle = np.concatenate(node_angle).astype(float)
     xy = np.empty((len(node_circle), 2))
     xy[:2] = start, goal
     on = node_circle >= 0
@@ -134,13 +138,7 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
     if len(walls):
         valid &= np.all(xy @ walls[:, :2].T <= walls[:, 2] + TOL, axis=1)
     if n:
-        for first in range(0, len(xy), 4096):
-            part = slice(first, first + 4096)
-            gap = np.hypot(xy[part, None, 0] - centers[None, :, 0],
-                           xy[part, None, 1] - centers[None, :, 1]) - radii
-            own = node_circle[part]
-            gap[np.flatnonzero(own >= 0), own[own >= 0]] = np.inf
-            valid[part] &= gap.min(axis=1) >= -TOL
+        valid &= ~_inside_other(xy, node_circle, centers, radii)
     valid[:2] = True
 
     # --- segment edges --------------------------------------------------------------
@@ -150,44 +148,21 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
     ok = valid[sa] & valid[sb]
     sa, sb, own = sa[ok], sb[ok], own[ok]
     if n and len(sa):
-        blocked = np.zeros(len(sa), bool)
-        for first in range(0, len(sa), max(1, (1 << 20) // n)):
-            part = slice(first, first + max(1, (1 << 20) // n))
-            gap = _segment_gaps(xy[sa[part]], xy[sb[part]], centers, radii)
-            rows = np.arange(gap.shape[0])
-            for column in (0, 1):
-                mine = own[part, column]
-                gap[rows[mine >= 0], mine[mine >= 0]] = np.inf
-            blocked[part] = gap.min(axis=1) < -TOL
+        blocked = _blocked(xy[sa], xy[sb], own, centers, radii)
         sa, sb = sa[~blocked], sb[~blocked]
     seg_len = np.linalg.norm(xy[sb] - xy[sa], axis=1)
 
     # --- arc edges: adjacent valid tangent points on each circle -----------------
-    arc_a, arc_b, arc_len, arc_info = [], [], [], []
-    for circle in range(n):
-        nodes = np.flatnonzero((node_circle == circle) & valid)
-        if len(nodes) < 2:
-            continue
-        angles = np.mod(node_angle[nodes], _TWO_PI)
-        order = np.argsort(angles)
-        nodes, angles = nodes[order], angles[order]
-        sweep = np.mod(np.roll(angles, -1) - angles, _TWO_PI)
-        if len(nodes) == 2:
-            sweep[1] = _TWO_PI - sweep[0]
-        free = ~_arc_blocked(circle, angles, sweep, centers, radii, walls)
-        nxt = np.roll(nodes, -1)
-        for k in np.flatnonzero(free):
-            arc_a.append(nodes[k])
-            arc_b.append(nxt[k])
-            arc_len.append(radii[circle] * sweep[k])
-            arc_info.append((circle, angles[k], sweep[k]))
+    arc_a, arc_b, arc_circle, arc_angle, arc_sweep = _arcs(node_circle, node_angle, valid,
+                                                           centers, radii, walls)
+    arc_len = radii[arc_circle] * arc_sweep
     # graph
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    u = np.concatenate([sa, np.array(arc_a, dtype=np.intp)])
-    v = np.concatenate([sb, np.array(arc_b, dtype=np.intp)])
-    w = np.concatenate([seg_len, np.array(arc_len, dtype=float)])
+    u = np.concatenate([sa, arc_a])
+    v = np.concatenate([sb, arc_b])
+    w = np.concatenate([seg_len, arc_len])
     kind = np.concatenate([np.full(len(sa), -1), np.arange(len(arc_a))])
     lo, hi = np.minimum(u, v), np.maximum(u, v)
     order = np.lexsort((w, hi, lo))
@@ -213,7 +188,7 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
         if k < 0:
             pieces.append(("line", xy[a].copy(), xy[b].copy()))
             continue
-        circle, angle, sweep = arc_info[k]
+        circle, angle, sweep = int(arc_circle[k]), float(arc_angle[k]), float(arc_sweep[k])
         if source == a:  # stored counter-clockwise from a
             pieces.append(("arc", centers[circle], float(radii[circle]), angle, sweep))
         else:
@@ -243,32 +218,176 @@ def _segment_gaps(a, b, centers, radii) -> np.ndarray:
     return np.hypot(ox, oy) - radii[None, :]
 
 
+def _pair_gaps(a, b, centers, radii) -> np.ndarray:
+    """Distance (P,) from segment a[p]->b[p] to the boundary of disc p (negative inside)."""
+    d = b - a
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    t = np.clip(((centers - a) * d).sum(axis=1) / dd, 0.0, 1.0)
+    off = centers - a - t[:, None] * d
+    return np.hypot(off[:, 0], off[:, 1]) - radii
+
+
+class _DiscGrid:
+    """Discs binned in square cells: each disc, grown by ``grow`` cells, is listed in
+    every cell it overlaps, so every disc within ``grow * cell`` m of a point is listed
+    in the point's cell. ``cell`` (m) doubles while the list would exceed
+    :data:`_GRID_ENTRIES` (a few very large discs)."""
+
+    def __init__(self, centers: np.ndarray, radii: np.ndarray, cell: float, grow: float):
+        while True:
+            reach = radii + grow * cell
+            low = np.floor((centers - reach[:, None]) / cell).astype(np.int64)
+            high = np.floor((centers + reach[:, None]) / cell).astype(np.int64)
+            span = high - low + 1
+            count = span[:, 0] * span[:, 1]
+            if count.sum() <= _GRID_ENTRIES:
+                break
+            cell *= 2.0
+        self.cell = cell
+        disc = np.repeat(np.arange(len(radii)), count)
+        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        key = self._key(low[disc, 0] + k // span[disc, 1], low[disc, 1] + k % span[disc, 1])
+        order = np.argsort(key, kind="stable")
+        self.discs = disc[order]
+        self.keys, first = np.unique(key[order], return_index=True)
+        self.first = first
+        self.last = np.append(first[1:], len(order))
+
+    @staticmethod
+    def _key(ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+        return ix * (1 << 32) + (iy + (1 << 31))
+
+    def pairs(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(row, disc): every disc listed in the cell of each point ``points[row]``."""
+        cells = np.floor(points / self.cell).astype(np.int64)
+        key = self._key(cells[:, 0], cells[:, 1])
+        at = np.minimum(np.searchsorted(self.keys, key), len(self.keys) - 1)
+        rows = np.flatnonzero(self.keys[at] == key)
+        first, count = self.first[at[rows]], (self.last - self.first)[at[rows]]
+        offset = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        return np.repeat(rows, count), self.discs[np.repeat(first, count) + offset]
+
+
+def _cell(radii: np.ndarray) -> float:
+    """The grid cell (m) for discs of ``radii``: about two typical diameters."""
+    return max(4.0 * float(np.median(radii)), 1e-6)
+
+
+def _inside_other(xy, node_circle, centers, radii) -> np.ndarray:
+    """Whether each point ``xy`` (N, 2) lies inside a disc other than its own circle."""
+    inside = np.zeros(len(xy), bool)
+    grid = _DiscGrid(centers, radii, _cell(radii), 0.0)
+    row, disc = grid.pairs(xy)
+    mine = disc != node_circle[row]
+    row, disc = row[mine], disc[mine]
+    gap = np.hypot(xy[row, 0] - centers[disc, 0], xy[row, 1] - centers[disc, 1]) - radii[disc]
+    inside[row[gap < -TOL]] = True
+    return inside
+
+
+def _blocked(a, b, own, centers, radii) -> np.ndarray:
+    """Whether each segment a->b (E, 2) enters a disc other than its own (``own`` (E, 2),
+    -1 for none). Few pairs: every segment against every disc. Otherwise the segments
+    are walked in steps of at most one grid cell, each step testing the discs listed in
+    its point's cell (every disc within half a cell of it), exactly; blocked segments
+    drop out, so long segments in a crowded plane cost little."""
+    n = len(radii)
+    blocked = np.zeros(len(a), bool)
+    if len(a) * n <= _DENSE_PAIRS:
+        gap = _segment_gaps(a, b, centers, radii)
+        rows = np.arange(len(a))
+        for column in (0, 1):
+            mine = own[:, column]
+            gap[rows[mine >= 0], mine[mine >= 0]] = np.inf
+        return gap.min(axis=1) < -TOL
+    grid = _DiscGrid(centers, radii, _cell(radii), 0.5)
+    cell = grid.cell
+    pieces = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / cell), 1.0)
+    active = np.arange(len(a))
+    for step in range(int(pieces.max()) + 1):
+        active = active[(step <= pieces[active]) & ~blocked[active]]
+        if not len(active):
+            break
+        point = a[active] + (step / pieces[active])[:, None] * (b[active] - a[active])
+        row, disc = grid.pairs(point)
+        seg = active[row]
+        other = (disc != own[seg, 0]) & (disc != own[seg, 1])
+        seg, disc = seg[other], disc[other]
+        gap = _pair_gaps(a[seg], b[seg], centers[disc], radii[disc])
+        blocked[seg[gap < -TOL]] = True
+    return blocked
+
+
+def _arcs(node_circle, node_angle, valid, centers, radii, walls):
+    """Arc edges: each valid tangent point to the next one counter-clockwise on its
+    circle, where that arc enters no other disc and leaves no wall. Arrays of the
+    arcs' first and second node, circle, start angle and sweep (rad)."""
+    nodes = np.flatnonzero((node_circle >= 0) & valid)
+    angle = np.mod(node_angle[nodes], _TWO_PI)
+    order = np.lexsort((angle, node_circle[nodes]))
+    nodes, angle = nodes[order], angle[order]
+    circle = node_circle[nodes]
+    first = np.searchsorted(circle, circle, side="left")
+    last = np.searchsorted(circle, circle, side="right") - 1
+    at = np.arange(len(nodes))
+    nxt = np.where(at == last, first, at + 1)
+    sweep = np.mod(angle[nxt] - angle, _TWO_PI)
+    pair = (last - first == 1) & (at == last)  # two points: the second arc is the rest
+    sweep[pair] = _TWO_PI - sweep[at[pair] - 1]
+    keep = last > first
+    second = nodes[nxt][keep]
+    nodes, circle, angle, sweep = nodes[keep], circle[keep], angle[keep], sweep[keep]
+    free = ~_arc_blocked(circle, angle, sweep, centers, radii, walls)
+    return nodes[free], second[free], circle[free], angle[free], sweep[free]
+
+
 def _arc_blocked(circle, angles, sweep, centers, radii, walls) -> np.ndarray:
-    """Whether each counter-clockwise arc (from ``angles``, by ``sweep``) of ``circle``
-    enters another disc or leaves a wall. Arc ends are valid nodes (outside both)."""
-    c, r = centers[circle], radii[circle]
-    psi, half = [], []
-    delta = centers - c
-    d = np.hypot(delta[:, 0], delta[:, 1])
-    others = np.arange(len(radii)) != circle
-    cut = others & (d < r + radii - TOL) & (d + radii > r + TOL) & (d + r > radii + TOL)
-    cosine = (r * r + d[cut] ** 2 - radii[cut] ** 2) / (2.0 * r * d[cut])
-    psi.append(np.arctan2(delta[cut, 1], delta[cut, 0]))
-    half.append(np.arccos(np.clip(cosine, -1.0, 1.0)))
-    if len(walls):
-        reach = walls[:, :2] @ c + r - walls[:, 2]  # > 0: the circle crosses the wall
-        out = reach > TOL
-        ratio = (walls[out, 2] - walls[out, :2] @ c) / r
-        psi.append(np.arctan2(walls[out, 1], walls[out, 0]))
-        half.append(np.arccos(np.clip(ratio, -1.0, 1.0)))
-    psi = np.concatenate(psi)
-    half = np.concatenate(half)
-    if len(psi) == 0:
-        return np.zeros(len(angles), bool)
+    """Whether each counter-clockwise arc of ``circle[k]`` from ``angles[k]`` by
+    ``sweep[k]`` enters another disc or leaves a wall. Arc ends are valid nodes."""
+    if len(circle) == 0:
+        return np.zeros(0, bool)
+    ci, psi, half = _blocked_intervals(np.unique(circle), centers, radii, walls)
+    if len(ci) == 0:
+        return np.zeros(len(circle), bool)
+    order = np.argsort(ci, kind="stable")
+    ci, psi, half = ci[order], psi[order], half[order]
+    lo = np.searchsorted(ci, circle, side="left")
+    count = np.searchsorted(ci, circle, side="right") - lo
+    arc = np.repeat(np.arange(len(circle)), count)
+    interval = np.repeat(lo, count) + (np.arange(int(count.sum()))
+                                       - np.repeat(np.cumsum(count) - count, count))
     # blocked interval (psi - half, psi + half); relative start from each arc's start
-    rel = np.mod(psi[None, :] - half[None, :] - angles[:, None], _TWO_PI)
-    inside = (rel < sweep[:, None] - 1e-12) | (rel + 2 * half[None, :] > _TWO_PI + 1e-12)
-    return inside.any(axis=1)
+    rel = np.mod(psi[interval] - half[interval] - angles[arc], _TWO_PI)
+    inside = (rel < sweep[arc] - 1e-12) | (rel + 2 * half[interval] > _TWO_PI + 1e-12)
+    return np.bincount(arc[inside], minlength=len(circle)) > 0
+
+
+def _blocked_intervals(circles, centers, radii, walls):
+    """(circle, psi, half): the open angular intervals (psi - half, psi + half) of each
+    of ``circles`` that lie inside another disc or outside a wall."""
+    grid = _DiscGrid(centers, radii, _cell(radii), float(radii.max()) / _cell(radii))
+    row, other = grid.pairs(centers[circles])
+    i = circles[row]
+    keep = other != i
+    i, j = i[keep], other[keep]
+    delta = centers[j] - centers[i]
+    d = np.hypot(delta[:, 0], delta[:, 1])
+    r, s = radii[i], radii[j]
+    cut = (d < r + s - TOL) & (d + s > r + TOL) & (d + r > s + TOL)
+    i, j, delta, d, r, s = i[cut], j[cut], delta[cut], d[cut], r[cut], s[cut]
+    cosine = (r * r + d**2 - s**2) / (2.0 * r * d)
+    out_i = [i]
+    out_psi = [np.arctan2(delta[:, 1], delta[:, 0])]
+    out_half = [np.arccos(np.clip(cosine, -1.0, 1.0))]
+    if len(walls):
+        c, r = centers[circles], radii[circles]
+        reach = c @ walls[:, :2].T + r[:, None] - walls[None, :, 2]  # > 0: crosses the wall
+        k, wall = np.nonzero(reach > TOL)
+        ratio = (walls[wall, 2] - (c[k] * walls[wall, :2]).sum(axis=1)) / r[k]
+        out_i.append(circles[k])
+        out_psi.append(np.arctan2(walls[wall, 1], walls[wall, 0]))
+        out_half.append(np.arccos(np.clip(ratio, -1.0, 1.0)))
+    return np.concatenate(out_i), np.concatenate(out_psi), np.concatenate(out_half)
 
 
 # --- scenarios -------------------------------------------------------------------------
