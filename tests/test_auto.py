@@ -58,21 +58,23 @@ def test_no_planar_path_is_said_to_exist_none(write_scene):
     assert "no feasible path exists in the plane" in run.stderr
 
 
-def test_3d_without_a_plane_route_takes_the_lattice_route(monkeypatch):
+def test_3d_without_an_exact_route_takes_the_lattice_route(monkeypatch):
     s = parse_scenario(scene(nfz=[{"center": [50, 50, 15], "radius": 12},
                                   {"center": [30, 25, 10], "radius": 6}]))
     planes = plan(s)
     monkeypatch.setattr(auto, "best_plane_route", lambda scenario, inflate: None)
+    monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: None)
     result = plan(s)
     assert result.feasible and result.curve == "lattice"
     assert planes.length <= result.length < 1.05 * planes.length
     assert polyline_clearance(result.path, s.nfz_centers, s.nfz_radii) >= required_clearance(s)
 
 
-def test_3d_without_plane_or_lattice_route_falls_back_to_npso_restarts(monkeypatch):
+def test_3d_without_exact_or_lattice_route_falls_back_to_npso_restarts(monkeypatch):
     import uavplan.lattice as lattice
 
     monkeypatch.setattr(auto, "best_plane_route", lambda scenario, inflate: None)
+    monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: None)
     monkeypatch.setattr(lattice, "lattice_route",
                         lambda scenario, inflate: lattice.LatticeRoute(None, 1.0, "none"))
     s = parse_scenario(scene(planner={"particles": 20, "iterations": 30, "seed": 1}))

@@ -1,32 +1,32 @@
-"""The default planner (``-a auto``): a global route, a local polish, then a final check.
+"""The default planner (``-a auto``): exact global routes, then a final check.
 
-1. **Global route.** Planar scenario: the exact shortest path among the discs the
-   inflated zones cut from the plane (:func:`uavplan.exact.plane_route`, the tangent
-   visibility graph); optimal up to the :data:`ROUTE_INFLATE` margin, so nothing is
-   polished. 3D scenario: the same exact solver in :data:`TILTS` planes through start
-   and goal (turned about the start-goal line); every sphere cuts each plane in a disc
-   and the bounds in a convex polygon.
-2. **Polish (3D).** The :data:`POLISHED` shortest plane routes are resampled to
-   polylines of N vertices and each is shortened off its plane with L-BFGS-B
-   (:func:`scipy.optimize.minimize`, analytic gradient, vertices boxed by the bounds):
-   length + a quadratic penalty on exact segment-to-centre distances below the inflated
-   radius; the shortest feasible result wins.
-3. **Fallbacks.** When no plane holds a route (3D), a 26-connected lattice over the
-   bounds (:mod:`uavplan.lattice`, Dijkstra, then pulled taut). When that fails too, or
-   more than :data:`MAX_ROUTE_ZONES` zones reach the bounds (the tangent graph grows as
-   n^2), the paper's n-PSO is restarted with fresh seeds until a feasible path appears
-   or :data:`FALLBACK_BUDGET` seconds pass (each restart is refused like ``-a npso``
-   when its work is too large); the lattice says why there is no path when it can.
-4. **Check.** Every candidate is judged like every other plan (the scenario's exact
+1. **Global routes.** Every zone is seen as a sphere or a vertical column
+   (:class:`uavplan.columns.Columns`: cylinders as they are, prisms covered by
+   columns). *Profile routes* (:mod:`uavplan.cruise`): for the straight altitude
+   profile from start to goal and for cruise altitudes between the higher end and the
+   top of the bounds (:func:`~uavplan.cruise.cruise_levels`), the exact shortest
+   plan-view track among the discs the zones show to the altitudes flown there, lifted
+   onto the profile. *Plane routes* (3D scenarios with spheres): the same exact
+   solver in :data:`TILTS` planes through start and goal (turned about the start-goal
+   line) plus a golden-section refine of the best tilt; every sphere cuts a plane in a
+   disc and the bounds in a convex polygon (cylinders and prisms are seen there by
+   their bounding spheres). A planar scenario is the straight profile of a flat box.
+   Every search runs in a corridor about the start-goal line that widens until the
+   route is proven shortest or it would hold :data:`MAX_DISCS` discs
+   (:func:`uavplan.exact.corridor_route`), so thousands of zones cost little.
+2. **Fallbacks.** When no route passes, a 26-connected lattice over the bounds
+   (:mod:`uavplan.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
+   the paper's n-PSO is restarted with fresh seeds until a feasible path appears or
+   :data:`FALLBACK_BUDGET` seconds pass (each restart is refused like ``-a npso`` when
+   its work is too large); the lattice says why there is no path when it can.
+3. **Check.** Every candidate is judged like every other plan (the scenario's exact
    :class:`~uavplan.zones.Zones`): its polyline must clear every zone by clearance + the
-   exporter's rounding margin, exact segment distances, and stay in the bounds.
+   exporter's rounding margin, exact segment distances, and stay in the bounds. The
+   shortest that passes wins.
 
-Routes are planned around ``Scenario.nfz_centers/nfz_radii``: the spheres, and for
-cylinders and prisms their bounding spheres (conservative: such paths are feasible but
-not shortest).
-
-A planar scenario without a route has none at all (the exact graph is complete): the
-result then says so in ``reason``.
+A planar scenario whose zones are spheres and cylinders has no path at all when the
+proven search finds none (the discs are exact there): the result then says so in
+``reason``. With prisms (covered, so conservative) n-PSO restarts try next.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ import time
 import numpy as np
 
 from .cost import path_lengths
+from .cruise import cruise_levels, cruise_route
 from .exact import PlaneRoute, plane_route
 from .flyable import check_columns, required_clearance
 
@@ -48,8 +49,8 @@ TILTS = 12  # planes through start and goal tried in 3D (every 15 degrees)
 REFINE = 8  # golden-section steps on the best tilt
 POLISH = False  # polish the best plane route in 3D (L-BFGS-B): measured no gain, see README
 PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
-MAX_ROUTE_ZONES = 300  # more zones near the path than this: the n-PSO fallback at once
-FALLBACK_BUDGET = 5.0  # s of n-PSO restarts when no plane route exists
+MAX_DISCS = 400  # discs a corridor search may grow to (the tangent graph grows as n^2)
+FALLBACK_BUDGET = 5.0  # s of n-PSO restarts when no route exists
 _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
 
@@ -72,29 +73,35 @@ def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, h
 def plan_auto(scenario, progress=None):
     """Plan ``scenario`` (planner settings already applied, climb and landing checked) with
     the default pipeline; a :class:`~uavplan.result.PlanResult`, ``algorithm`` ``"auto"``."""
+    from .columns import Columns
+
     began = time.perf_counter()
     need = required_clearance(scenario)
+    columns = Columns.of(scenario.zones)
+    inflate = _route_inflate(scenario)
+    reach = scenario.clearance + inflate
     candidates: list[tuple[np.ndarray, str]] = []
     reason = ""
-    if len(_zones(scenario, ROUTE_INFLATE)[1]) > MAX_ROUTE_ZONES:  # tangents grow as n^2
-        return _fallback(scenario, began, progress)
-    inflate = _route_inflate(scenario)
-    if scenario.planar:
-        route = plane_route(scenario, inflate=inflate)
-        if route is None:  # a gap narrower than the margin? try the exporter's own need
-            route = plane_route(scenario, inflate=TIGHT_INFLATE, max_bulge=TIGHT_BULGE)
-        if route is None:
-            reason = _planar_reason(scenario)
-        else:
-            candidates.append((route.points, "route"))
-    else:
-        route = best_plane_route(scenario, inflate)
-        if route is not None:
-            if POLISH:
-                candidates.append((polish(scenario, route), "polished"))
-            candidates.append((route.points, "route"))
+    route = cruise_route(scenario, columns, reach, None, MAX_DISCS)
+    if route is None and scenario.planar:  # a gap narrower than the margin? the exporter's need
+        route = cruise_route(scenario, columns, scenario.clearance + TIGHT_INFLATE, None,
+                             MAX_DISCS, max_bulge=TIGHT_BULGE)
+    if route is not None:
+        candidates.append((route.points, "route"))
+    if not scenario.planar:
+        candidates += [(r.points, "route") for r in
+                       (cruise_route(scenario, columns, reach, level, MAX_DISCS)
+                        for level in cruise_levels(scenario, columns, reach)) if r is not None]
+        if len(scenario.zones.spheres.index):
+            plane = best_plane_route(scenario, inflate)
+            if plane is not None:
+                if POLISH:
+                    candidates.append((polish(scenario, plane), "polished"))
+                candidates.append((plane.points, "route"))
     best = _shortest_feasible(scenario, candidates, need)
-    if best is None and not scenario.planar:  # no plane route (or none passed the check)
+    if best is None and scenario.planar and not columns.covered:
+        reason = _planar_reason(scenario)
+    if best is None and not scenario.planar:  # no route (or none passed the check)
         from .lattice import lattice_route
 
         grid = lattice_route(scenario, inflate)
@@ -103,7 +110,7 @@ def plan_auto(scenario, progress=None):
             best = _shortest_feasible(scenario, [(grid.points, "lattice")], need)
     if progress is not None:
         progress(1, 1)
-    if best is None and not scenario.planar:
+    if best is None and not (scenario.planar and route is None and not columns.covered):
         return _fallback(scenario, began, progress, reason)
     return _result(scenario, best, began, reason)
 
@@ -128,8 +135,7 @@ def _route_inflate(scenario) -> float:
     if scenario.nfz_count == 0:
         return ROUTE_INFLATE
     ends = np.vstack([scenario.start, scenario.goal]).astype(float)
-    gap = np.linalg.norm(ends[:, None, :] - scenario.nfz_centers[None], axis=2)
-    spare = float((gap - scenario.nfz_radii).min()) - scenario.clearance
+    spare = float(scenario.zones.clearance(ends, ends).min()) - scenario.clearance
     return float(np.clip(spare - 1e-3, TIGHT_INFLATE, ROUTE_INFLATE))
 
 
@@ -141,7 +147,8 @@ def best_plane_route(scenario, inflate: float = ROUTE_INFLATE) -> PlaneRoute | N
     def length(tilt: float) -> float:
         tilt = float(np.mod(tilt, math.pi))
         if tilt not in routes:
-            routes[tilt] = plane_route(scenario, inflate=inflate, tilt=tilt)
+            routes[tilt] = plane_route(scenario, inflate=inflate, tilt=tilt,
+                                       max_discs=MAX_DISCS)
         route = routes[tilt]
         return math.inf if route is None else route.length
 
@@ -274,8 +281,8 @@ def _fallback(scenario, began: float, progress, reason: str = ""):
     if not result.feasible and reason:
         result.reason = f"{reason}; n-PSO restarts found none in {FALLBACK_BUDGET:g} s either"
     elif not result.feasible:
-        result.reason = ("no feasible path found: no plane through start and goal holds a"
-                         f" route (or too many zones for one), and n-PSO restarts (seeds"
+        result.reason = ("no feasible path found: no route over an altitude profile or a"
+                         " plane through start and goal, and n-PSO restarts (seeds"
                          f" {scenario.planner.seed}..{seed - 1}) found none in"
                          f" {FALLBACK_BUDGET:g} s")
     return result

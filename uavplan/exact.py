@@ -27,6 +27,7 @@ import numpy as np
 TOL = 1e-9  # m: a tangent touching a disc to within this is not blocked by it
 _DENSE_PAIRS = 1 << 21  # segment-disc pairs below which every pair is tested
 _GRID_ENTRIES = 1 << 22  # most (disc, cell) entries of a disc grid
+CORRIDOR_DISCS = 60  # discs nearest the start-goal segment in the first corridor
 _TWO_PI = 2.0 * math.pi
 
 
@@ -195,6 +196,69 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
             pieces.append(("arc", centers[circle], float(radii[circle]), angle + sweep, -sweep))
         arcs += 1
     return Route2D(float(dist[1]), pieces, arcs)
+
+
+@dataclass(frozen=True)
+class CorridorRoute:
+    """:func:`corridor_route`'s answer: the route (None: none found) and whether it is
+    proven: the shortest of all (or, without a route, that none exists)."""
+
+    route: Route2D | None
+    proven: bool
+    discs: int  # discs in the last corridor searched
+
+
+def corridor_route(start, goal, centers, radii, walls=None,
+                   max_discs: float = math.inf) -> CorridorRoute:
+    """:func:`shortest_route` searched in a rectangle about the start-goal segment that
+    widens until it proves the route: every path as short lies in the ellipse with foci
+    start and goal and that length as major axis, so once the ellipse is inside the
+    rectangle no disc outside can matter. Starts with the rectangle holding the
+    :data:`CORRIDOR_DISCS` discs nearest the segment; stops unproven when the next
+    rectangle would hold more than ``max_discs`` discs (the route found is still valid:
+    the rectangle's sides are walls). Units as :func:`shortest_route`."""
+    start = np.asarray(start, float)
+    goal = np.asarray(goal, float)
+    centers = np.asarray(centers, float).reshape(-1, 2)
+    radii = np.asarray(radii, float).reshape(-1)
+    walls = _normalised(walls)
+    span = float(np.linalg.norm(goal - start))
+    axis = (goal - start) / span if span > 0 else np.array([1.0, 0.0])
+    normal = np.array([-axis[1], axis[0]])
+    along, across = (centers - start) @ axis, (centers - start) @ normal
+
+    def inside(width: float) -> np.ndarray:  # discs that reach the rectangle
+        dx = np.maximum(np.maximum(-width - along, along - span - width), 0.0)
+        dy = np.maximum(np.abs(across) - width, 0.0)
+        return np.hypot(dx, dy) < radii
+
+    gap = np.hypot(np.maximum(np.maximum(-along, along - span), 0.0), across) - radii
+    nearest = np.sort(gap)
+    width = max(float(nearest[min(CORRIDOR_DISCS, len(nearest)) - 1]) if len(nearest) else 0.0,
+                float(np.median(radii)) * 4.0 if len(radii) else 0.0, 1e-3)
+    every = float(max(np.abs(across).max() + radii.max(), along.max() - span + radii.max(),
+                      radii.max() - along.min())) if len(radii) else 0.0
+    while True:
+        keep = inside(width)
+        sides = np.array([[*normal, width + normal @ start], [*-normal, width - normal @ start],
+                          [*axis, span + width + axis @ start], [*-axis, width - axis @ start]])
+        whole = width >= every
+        route = shortest_route(start, goal, centers[keep], radii[keep],
+                               walls if whole else np.vstack([walls, sides]))
+        count = int(keep.sum())
+        if route is None:
+            if whole:
+                return CorridorRoute(None, True, count)
+            wider = 2.0 * width
+        else:
+            excess = max(route.length - span, 0.0)
+            reach = max(0.5 * math.sqrt(excess * (route.length + span)), 0.5 * excess)
+            if whole or reach <= width:
+                return CorridorRoute(route, True, count)
+            wider = reach * (1.0 + 1e-9) + 1e-9
+        if inside(wider).sum() > max_discs:
+            return CorridorRoute(route, False, count)
+        width = wider
 
 
 def _normalised(walls) -> np.ndarray:
@@ -420,11 +484,12 @@ def plane_frame(scenario, tilt: float) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return s, e1, math.cos(tilt) * side + math.sin(tilt) * up
 
 
-def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0,
-                max_bulge: float = 0.01) -> PlaneRoute | None:
+def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0, max_bulge: float = 0.01,
+                max_discs: float = math.inf) -> PlaneRoute | None:
     """The shortest route in the plane :func:`plane_frame` (``tilt``) from start to goal
     that keeps ``scenario.clearance + inflate`` m from every zone and stays inside the
-    bounds; None when that plane holds none."""
+    bounds; None when that plane holds none. With ``max_discs`` the search is a
+    :func:`corridor_route` that may stop short of proving the route shortest."""
     origin, e1, e2 = plane_frame(scenario, tilt)
     normal = np.cross(e1, e2)
     rel = scenario.nfz_centers - origin
@@ -443,7 +508,7 @@ def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0,
         walls.append([-row[0], -row[1], origin[axis] - scenario.bounds_min[axis]])
     to_plane = np.column_stack([(scenario.start - origin) @ e1, (scenario.start - origin) @ e2])
     goal = np.array([(scenario.goal - origin) @ e1, (scenario.goal - origin) @ e2])
-    route = shortest_route(to_plane[0], goal, centers, radii, walls)
+    route = corridor_route(to_plane[0], goal, centers, radii, walls, max_discs).route
     if route is None:
         return None
     flat = route.polyline(max_bulge=max_bulge)

@@ -1,0 +1,124 @@
+"""Zones in plan view: the discs a band of altitudes sees, for the exact route search.
+
+A route that flies at altitudes within a band ``[low, high]`` (m, local ENU z) over a
+place keeps ``clearance`` from a zone if its plan-view track keeps out of that zone's
+disc for the band:
+
+* a **vertical column** (a cylinder; centre, radius r, floor f, ceiling g) is seen as
+  the disc of radius ``r + sqrt(c^2 - dz^2)``, where ``dz`` is the height gap between
+  the band and ``[f, g]`` (0 when they overlap) and ``c`` the clearance; not at all
+  when ``dz >= c``. Exact: the 3D distance from a point to a column is
+  ``hypot(plan-view distance - r, height gap)``.
+* a **sphere** (centre z, radius R) as the disc ``sqrt((R + c)^2 - dz^2)`` about its
+  centre, ``dz`` the gap between the band and the centre's height (exact).
+* a **prism** is covered by columns (conservative): its polygon by the smallest
+  enclosing circle, or, when the polygon is elongated, by the smallest enclosing
+  circles of :data:`MAX_SLICES` or fewer equal slices across its long axis (GEOS via
+  shapely: the oriented envelope, the slices and the circles). Each circle's radius is
+  then taken as the farthest vertex of its slice from its centre, so it holds the
+  slice whatever GEOS's circle tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_SLICES = 32  # most columns covering one prism
+ROUND = 0.5  # polygon area / enclosing-circle area at or above which one circle covers it
+
+
+@dataclass(frozen=True)
+class Columns:
+    """Every zone as spheres and vertical columns (local ENU m): ``owner`` maps each
+    sphere and column back to its zone's index in the scenario."""
+
+    sphere_centers: np.ndarray  # (s, 3)
+    sphere_radii: np.ndarray  # (s,)
+    sphere_owner: np.ndarray  # (s,)
+    centers: np.ndarray  # (k, 2)
+    radii: np.ndarray  # (k,)
+    floors: np.ndarray  # (k,)
+    ceilings: np.ndarray  # (k,), may be inf
+    owner: np.ndarray  # (k,)
+    covered: bool  # some prism is covered by circles (conservative, not exact)
+
+    @classmethod
+    def of(cls, zones) -> Columns:
+        """The columns of a :class:`~uavplan.zones.Zones`."""
+        s, cyl, prisms = zones.spheres, zones.cylinders, zones.prisms
+        centers, radii, pick = _cover(prisms)
+        return cls(
+            sphere_centers=s.centers, sphere_radii=s.radii, sphere_owner=s.index,
+            centers=np.vstack([cyl.centers, centers]),
+            radii=np.concatenate([cyl.radii, radii]),
+            floors=np.concatenate([cyl.floors, prisms.floors[pick]]),
+            ceilings=np.concatenate([cyl.ceilings, prisms.ceilings[pick]]),
+            owner=np.concatenate([cyl.index, prisms.index[pick]]).astype(np.intp),
+            covered=bool(len(prisms.index)),
+        )
+
+    def discs(self, clearance: float, low, high) -> tuple[np.ndarray, np.ndarray]:
+        """Plan-view discs, centres (n, 2) and radii (n,) in m, that a track flown at
+        altitudes in ``[low, high]`` must keep out of to clear every sphere and column by
+        ``clearance`` m. ``low`` and ``high`` are scalars or one value per sphere then
+        per column (``len(sphere_radii) + len(radii)``)."""
+        count = len(self.sphere_radii) + len(self.radii)
+        low = np.broadcast_to(np.asarray(low, float), (count,))
+        high = np.broadcast_to(np.asarray(high, float), (count,))
+        s = len(self.sphere_radii)
+        z = self.sphere_centers[:, 2]
+        dz = np.maximum(np.maximum(low[:s] - z, z - high[:s]), 0.0)
+        reach = self.sphere_radii + clearance
+        sphere = dz < reach
+        sphere_r = np.sqrt(reach[sphere] ** 2 - dz[sphere] ** 2)
+        dz = np.maximum(np.maximum(low[s:] - self.ceilings, self.floors - high[s:]), 0.0)
+        column = dz < clearance
+        column_r = self.radii[column] + np.sqrt(clearance**2 - dz[column] ** 2)
+        return (np.vstack([self.sphere_centers[sphere, :2], self.centers[column]]),
+                np.concatenate([sphere_r, column_r]))
+
+    def reach(self, clearance: float) -> tuple[np.ndarray, np.ndarray]:
+        """Plan-view centres (n, 2) and the widest disc radii (n,), m, of every sphere
+        then column inflated by ``clearance`` (the order :meth:`discs` takes bands in)."""
+        return (np.vstack([self.sphere_centers[:, :2], self.centers]),
+                np.concatenate([self.sphere_radii, self.radii]) + clearance)
+
+
+def _cover(prisms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Circles (centres (k, 2), radii (k,), owning prism's row (k,)) whose union holds
+    every prism's polygon: one per round polygon, slices across the long axis otherwise."""
+    if not len(prisms.index):
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.intp)
+    import shapely
+
+    polygons = shapely.polygons([v[:n] for v, n in zip(prisms.vertices, prisms.counts,
+                                                       strict=True)])
+    box = shapely.get_coordinates(shapely.oriented_envelope(polygons)).reshape(-1, 5, 2)[:, :4]
+    side_a, side_b = box[:, 1] - box[:, 0], box[:, 3] - box[:, 0]
+    long_a = np.hypot(*side_a.T) >= np.hypot(*side_b.T)
+    major = np.where(long_a[:, None], side_a, side_b)
+    minor = np.where(long_a[:, None], side_b, side_a)
+    ratio = shapely.area(polygons) / (math.pi * shapely.minimum_bounding_radius(polygons) ** 2)
+    width = np.maximum(np.hypot(*minor.T), 1e-9)
+    slices = np.where(ratio >= ROUND, 1, np.clip(np.ceil(np.hypot(*major.T) / width),
+                                                 1, MAX_SLICES)).astype(np.intp)
+    owner = np.repeat(np.arange(len(slices)), slices)
+    part = np.arange(len(owner)) - np.repeat(np.cumsum(slices) - slices, slices)
+    lo = (part / slices[owner])[:, None] * major[owner]
+    hi = ((part + 1) / slices[owner])[:, None] * major[owner]
+    corner = box[owner, 0]
+    pieces = polygons[owner]
+    cut = slices[owner] > 1
+    strips = shapely.polygons(np.stack([corner + lo, corner + hi, corner + hi + minor[owner],
+                                        corner + lo + minor[owner]], axis=1)[cut])
+    pieces[cut] = shapely.intersection(pieces[cut], strips)
+    keep = ~shapely.is_empty(pieces)
+    pieces, owner = pieces[keep], owner[keep]
+    centers = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(pieces)))
+    xy, which = shapely.get_coordinates(pieces, return_index=True)
+    radii = np.zeros(len(pieces))
+    np.maximum.at(radii, which, np.hypot(*(xy - centers[which]).T))
+    return centers, radii * (1.0 + 1e-12) + 1e-9, owner

@@ -1,0 +1,112 @@
+"""Routes over an altitude profile: the shortest plan-view track among the discs the
+zones show to the altitudes the profile can have there, lifted onto the profile.
+
+A profile gives the altitude as a function of the distance ``s`` flown in plan view
+(local ENU metres):
+
+* **straight** (``cruise`` None): from the start's altitude to the goal's, linear in
+  ``s`` — altitudes within ``[min, max]`` of the two everywhere;
+* **cruise** at ``h`` (at or above start and goal): ``min(h, z_start + k s,
+  z_goal + k (L - s))``, climbing and descending at :data:`CLIMB_SLOPE` ``k``.
+
+A track point ``p`` has ``s >= |p - start|`` and ``L - s >= |p - goal|`` (plan view), so
+over a zone's widest disc the profile is never lower than ``min(h, z_start + k (d_start
+- R), z_goal + k (d_goal - R))`` (``d``: plan-view distances to its centre, ``R``: the
+disc's radius) nor higher than ``h``: the zone is seen as the disc for that band of
+altitudes (:meth:`uavplan.columns.Columns.discs`), exact for spheres and cylinders,
+conservative for prisms. Any plan-view track that keeps out of those discs, lifted
+onto the profile, keeps the clearance; its 3D length grows with its plan-view length,
+so the shortest track (:func:`uavplan.exact.corridor_route`) gives the profile's
+shortest route. Each leg of the lifted polyline is straight in 3D because a vertex is
+put wherever the profile bends.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exact import corridor_route
+
+CLIMB_SLOPE = 0.25  # m of climb (or descent) per m flown in plan view (14 degrees)
+LEVELS = 4  # cruise altitudes tried besides the straight profile (see :func:`cruise_levels`)
+
+
+@dataclass(frozen=True)
+class CruiseRoute:
+    """A route over one profile (local ENU m)."""
+
+    points: np.ndarray  # (n, 3) polyline from start to goal
+    length: float  # m, 3D length of the polyline
+    cruise: float | None  # m, cruise altitude; None: the straight profile
+    proven: bool  # the plan-view track is the shortest for this profile's discs
+    discs: int  # discs in the last corridor searched
+
+
+def cruise_route(scenario, columns, clearance: float, cruise: float | None = None,
+                 max_discs: float = math.inf, max_bulge: float = 0.01) -> CruiseRoute | None:
+    """The shortest route over the profile ``cruise`` keeping ``clearance`` m (plan
+    view and height) from every zone of ``columns``; None when the corridor search finds
+    no track (see :func:`uavplan.exact.corridor_route` for ``max_discs``)."""
+    start, goal = scenario.start.astype(float), scenario.goal.astype(float)
+    low, high = _band(start, goal, columns, clearance, cruise)
+    centers, radii = columns.discs(clearance, low, high)
+    bmin, bmax = scenario.bounds_min, scenario.bounds_max
+    walls = [[1.0, 0.0, bmax[0]], [-1.0, 0.0, -bmin[0]], [0.0, 1.0, bmax[1]],
+             [0.0, -1.0, -bmin[1]]]
+    found = corridor_route(start[:2], goal[:2], centers, radii, walls, max_discs)
+    if found.route is None:
+        return None
+    track = found.route.polyline(max_bulge=max_bulge)
+    points = _lift(track, start, goal, cruise)
+    np.clip(points, bmin, bmax, out=points)
+    points[0], points[-1] = start, goal
+    length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    return CruiseRoute(points, length, cruise, found.proven, found.discs)
+
+
+def cruise_levels(scenario, columns, clearance: float, count: int = LEVELS) -> list[float]:
+    """Cruise altitudes (m) worth trying: the higher end's altitude, the top of the
+    bounds, and between them levels just above the zones' tops (their quantiles)."""
+    lowest = float(max(scenario.start[2], scenario.goal[2]))
+    top = float(scenario.bounds_max[2])
+    if top <= lowest:
+        return []
+    tops = np.concatenate([columns.sphere_centers[:, 2] + columns.sphere_radii,
+                           columns.ceilings]) + clearance
+    tops = tops[(tops > lowest) & (tops < top)]
+    inner = (np.quantile(tops, np.linspace(0.0, 1.0, count)[1:-1]).tolist()
+             if len(tops) and count > 2 else [])
+    return sorted({lowest, top, *(min(top, t) for t in inner)})
+
+
+def _band(start, goal, columns, clearance: float, cruise: float | None):
+    """Lowest and highest altitude (m) the profile can have over each zone's disc."""
+    if cruise is None:
+        return min(start[2], goal[2]), max(start[2], goal[2])
+    centers, reach = columns.reach(clearance)
+    from_start = np.maximum(np.linalg.norm(centers - start[:2], axis=1) - reach, 0.0)
+    from_goal = np.maximum(np.linalg.norm(centers - goal[:2], axis=1) - reach, 0.0)
+    low = np.minimum(cruise, np.minimum(start[2] + CLIMB_SLOPE * from_start,
+                                        goal[2] + CLIMB_SLOPE * from_goal))
+    return low, cruise
+
+
+def _lift(track: np.ndarray, start, goal, cruise: float | None) -> np.ndarray:
+    """The plan-view polyline ``track`` (n, 2) with altitudes from the profile, and a
+    vertex added wherever the profile bends."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))])
+    total = float(s[-1])
+    if cruise is None:
+        z = start[2] + (goal[2] - start[2]) * (s / total if total > 0 else 0.0 * s)
+        return np.column_stack([track, z])
+    k = CLIMB_SLOPE
+    top = (cruise - start[2]) / k, total - (cruise - goal[2]) / k
+    bends = [top[0], top[1]] if top[0] <= top[1] else [(goal[2] - start[2] + k * total) / (2 * k)]
+    bends = [b for b in bends if 0.0 < b < total]
+    where = np.union1d(s, bends)
+    xy = np.column_stack([np.interp(where, s, track[:, 0]), np.interp(where, s, track[:, 1])])
+    z = np.minimum(cruise, np.minimum(start[2] + k * where, goal[2] + k * (total - where)))
+    return np.column_stack([xy, z])
