@@ -59,6 +59,7 @@ def test_polygon_vertices_keep_their_geodesic_sizes():
     ([], 8),
     (["--at", "2026-07-01T10:00Z"], 8),
     (["--at", "2026-07-01T19:00Z"], 7),  # after the concert
+    (["--at", "2026-07-02T10:00Z"], 7),  # a Thursday: concerts are on Wednesdays, Saturdays
     (["--ignore-restriction", "PROHIBITED"], 5),
     (["--ignore-restriction", "PROHIBITED", "--ignore-restriction", "REQ_AUTHORISATION"], 4),
 ])

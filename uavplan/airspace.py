@@ -27,9 +27,9 @@ heights) or any malformed zone is :class:`~uavplan.errors.ScenarioError` (exit 2
 naming the file, the zone's identifier and the field.
 
 Filters: ``at`` (an aware :class:`datetime.datetime`) keeps only zones whose
-``applicability`` covers it — any entry that is ``permanent: "YES"`` or whose
-``startDateTime``..``endDateTime`` (ISO 8601; either may be missing) holds ``at``;
-``schedule`` entries are not read — and zones without ``applicability`` are always
+``applicability`` covers it — its dates (``permanent: "YES"``, or
+``startDateTime``..``endDateTime``) and its daily ``schedule``, as
+:mod:`uavplan.applicability` reads them — and zones without ``applicability`` are always
 active. ``ignore`` leaves out zones by ``restriction`` (e.g. ``REQ_AUTHORISATION``).
 """
 
@@ -37,12 +37,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .applicability import Period, read_applicability
+from .applicability import parse_time as parse_time  # re-exported: the CLI's --at
 from .errors import ScenarioError
 from .fileio import read_input
 from .jsonfields import FieldReader, kind, shown
@@ -61,24 +63,14 @@ class AirspaceZone:
     entry: dict  # {"shape": "prism"|"cylinder", ...}
     identifier: str
     restriction: str | None
-    windows: list[tuple[datetime | None, datetime | None]] | None  # None: always active
+    windows: list[Period] | None  # None: always active
     source: str = field(default="")
 
     def active(self, at: datetime | None) -> bool:
+        """Whether the zone counts at ``at`` (aware; None: always)."""
         if at is None or self.windows is None:
             return True
-        return any((lo is None or lo <= at) and (hi is None or at <= hi)
-                   for lo, hi in self.windows)
-
-
-def parse_time(text: str, where: str = "--at") -> datetime:
-    """ISO 8601 date-time (``Z`` or an offset; none means UTC) as an aware datetime."""
-    try:
-        value = datetime.fromisoformat(text.strip().replace("Z", "+00:00").replace("z", "+00:00"))
-    except ValueError:
-        raise ScenarioError(f"{where}: {shown(text)!r} is not an ISO 8601 date and time"
-                            " (e.g. 2026-07-01T10:00Z)") from None
-    return value if value.tzinfo else value.replace(tzinfo=UTC)
+        return any(period.covers(at) for period in self.windows)
 
 
 def read_airspace(path: str | Path, origin: Origin) -> list[AirspaceZone]:
@@ -120,7 +112,7 @@ class _Reader(FieldReader):
         ident = self._identifier(feature, i)
         where = f"zone {ident}"
         restriction = self._restriction(feature, where)
-        windows = self._applicability(feature.get("applicability"), where)
+        windows = read_applicability(self, feature.get("applicability"), where)
         zones = []
         for j, volume in enumerate(feature["geometry"]):
             at = f"{where}: geometry[{j}]"
@@ -152,7 +144,7 @@ class _Reader(FieldReader):
         ident = self._identifier(props, i)
         where = f"zone {ident}"
         restriction = self._restriction(props, where)
-        windows = self._applicability(props.get("applicability"), where)
+        windows = read_applicability(self, props.get("applicability"), where)
         unit = self._unit(props.get("uomDimensions"), f"{where}: uomDimensions")
         floor, ceiling = self._limits(props, where, unit)
         geometry = self.obj(self.key(feature, "geometry", where), f"{where}: geometry")
@@ -221,32 +213,6 @@ class _Reader(FieldReader):
             self.fail(f"{where}: upperLimit", f"must be above the lower limit ({out[1]:g} m"
                       f" <= {out[0]:g} m above the origin's ground)")
         return out[0], out[1]
-
-    def _applicability(self, value: Any, where: str):
-        if value is None:
-            return None
-        if isinstance(value, dict):
-            value = [value]
-        if not isinstance(value, list):
-            self.fail(f"{where}: applicability", f"expected a list, got {kind(value)}")
-        if not value:
-            return None
-        windows = []
-        for k, entry in enumerate(value):
-            at = f"{where}: applicability[{k}]"
-            entry = self.obj(entry, at)
-            if str(entry.get("permanent", "")).upper() == "YES":
-                windows.append((None, None))
-                continue
-            bounds = []
-            for key in ("startDateTime", "endDateTime"):
-                text = entry.get(key)
-                if text is not None and not isinstance(text, str):
-                    self.fail(f"{at}.{key}", f"expected a string, got {kind(text)}")
-                bounds.append(None if text is None else parse_time(text, f"{self.source}:"
-                                                                          f" {at}.{key}"))
-            windows.append((bounds[0], bounds[1]))
-        return windows
 
     def _lon_lat(self, value: Any, where: str) -> tuple[float, float]:
         pair = self.numbers(value[:2] if isinstance(value, list) else value, where, 2,
