@@ -430,11 +430,12 @@ def test_help_examples_run_on_committed_files(monkeypatch):
     text = CliRunner().invoke(main, ["check-flight", "--help"]).stdout.replace("\\\n", " ")
     examples = [line.split()[2:] for line in text.splitlines()
                 if line.strip().startswith("uavplan check-flight ")]
-    assert len(examples) == 3
+    assert len(examples) == 4
     for argv in examples:
         assert (ROOT / argv[0]).is_file() and (ROOT / argv[1]).is_file(), argv
         result = run(*argv)
-        assert result.exit_code == (4 if "nfz" in argv[0] else 0), (argv, result.output)
+        unsafe = "nfz" in argv[0] or "--airspace" in argv
+        assert result.exit_code == (4 if unsafe else 0), (argv, result.output)
 
 
 def test_a_track_straying_more_than_the_track_margin_says_so(monkeypatch):

@@ -15,7 +15,7 @@ from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
 from ..scenario import load_scenario
 from ..track_check import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
-from .common import report_errors
+from .common import airspace_options, load_with_airspace, report_errors
 
 
 @click.command("check-flight")
@@ -28,8 +28,10 @@ from .common import report_errors
               help="amsl: the log's AMSL altitude. relative: its altitude above home plus"
                    " the home altitude (the mission's home, else the scenario's origin.alt).")
 @click.option("-q", "--quiet", is_flag=True, help="No report: only the exit code and errors.")
+@airspace_options
 @report_errors
-def check_flight_command(log, scenario, mission_file, altitude, quiet):
+def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace, at_time,
+                         ignore_restriction):
     """Check the track flown in LOG (.tlog, .bin or .ulg) against SCENARIO.
 
     LOG is a MAVLink telemetry log (GLOBAL_POSITION_INT), an ArduPilot DataFlash
@@ -39,6 +41,9 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet):
     minimum clearance to every NFZ with time and position, every NFZ entry,
     time outside the bounds. Times are seconds since the autopilot booted (a
     tlog's header line also gives the UTC time its first sample was received).
+    The zones are the scenario's, its zone files' and --airspace's (numbered
+    after the scenario's own), filtered by --at and --ignore-restriction as
+    plan and check filter them.
 
     \b
     Exit codes: 0 the flight kept every clearance and stayed in the bounds,
@@ -46,13 +51,17 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet):
     bounds, 2 unreadable log, scenario or mission file.
 
     \b
-    Examples (the logs are the test suite's; nfz.tlog flies through five NFZ):
+    Examples (the logs are the test suite's; nfz.tlog flies through five NFZ,
+    clean.tlog through three zones of the ED-269 file):
       uavplan check-flight tests/flightlogs/clean.tlog missions/irchel-park.json
       uavplan check-flight tests/flightlogs/clean.ulg missions/irchel-park.json \\
           --mission missions/irchel-park.plan --altitude relative
       uavplan check-flight tests/flightlogs/nfz.tlog missions/irchel-park.json -q
+      uavplan check-flight tests/flightlogs/clean.tlog missions/irchel-park.json \\
+          --airspace missions/airspace/irchel-ed269.json --at 2026-07-01T10:00Z
     """
-    loaded_scenario = load_scenario(scenario)
+    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
+                                         quiet, loader=load_scenario)
     track = read_track(log)
     route = None
     home_alt = None
