@@ -74,8 +74,9 @@ class Columns:
         reach = self.sphere_radii + clearance
         sphere = dz < reach
         sphere_r = np.sqrt(reach[sphere] ** 2 - dz[sphere] ** 2)
-        dz = np.maximum(np.maximum(low[s:] - self.ceilings, self.floors - high[s:]), 0.0)
-        column = dz < clearance
+        below, above = low[s:] - self.ceilings, self.floors - high[s:]
+        dz = np.maximum(np.maximum(below, above), 0.0)
+        column = (dz < clearance) | ((below <= 0.0) & (above <= 0.0))  # near, or overlapping
         column_r = self.radii[column] + np.sqrt(clearance**2 - dz[column] ** 2)
         return (np.vstack([self.sphere_centers[sphere, :2], self.centers[column]]),
                 np.concatenate([sphere_r, column_r]))
@@ -94,8 +95,9 @@ def _cover(prisms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.intp)
     import shapely
 
-    polygons = shapely.polygons([v[:n] for v, n in zip(prisms.vertices, prisms.counts,
-                                                       strict=True)])
+    real = ~prisms._pad
+    rings = shapely.linearrings(prisms.vertices[real], indices=np.nonzero(real)[0])
+    polygons = shapely.polygons(rings)
     box = shapely.get_coordinates(shapely.oriented_envelope(polygons)).reshape(-1, 5, 2)[:, :4]
     side_a, side_b = box[:, 1] - box[:, 0], box[:, 3] - box[:, 0]
     long_a = np.hypot(*side_a.T) >= np.hypot(*side_b.T)
