@@ -12,6 +12,7 @@ from conftest import scene, walled_scene
 
 import uavplan.auto as auto
 from uavplan.cli import main
+from uavplan.cruise import CruiseRoute
 from uavplan.exact import planar_optimum
 from uavplan.flyable import polyline_clearance, required_clearance
 from uavplan.mission.build import ExportSettings
@@ -19,6 +20,7 @@ from uavplan.mission.export import export_mission
 from uavplan.planner import plan
 from uavplan.scenario import parse_scenario
 
+NO_ROUTE = CruiseRoute(None, float("inf"), None, False, 0)
 PLANAR = scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]}, start=[5, 5, 15],
                goal=[95, 90, 15],
                nfz=[{"center": [50, 50, 15], "radius": 12}, {"center": [25, 30, 12], "radius": 8},
@@ -62,8 +64,8 @@ def test_3d_without_an_exact_route_takes_the_lattice_route(monkeypatch):
     s = parse_scenario(scene(nfz=[{"center": [50, 50, 15], "radius": 12},
                                   {"center": [30, 25, 10], "radius": 6}]))
     planes = plan(s)
-    monkeypatch.setattr(auto, "best_plane_route", lambda scenario, inflate: None)
-    monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: None)
+    monkeypatch.setattr(auto, "best_plane_route", lambda *args: None)
+    monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: NO_ROUTE)
     result = plan(s)
     assert result.feasible and result.curve == "lattice"
     assert planes.length <= result.length < 1.05 * planes.length
@@ -73,8 +75,8 @@ def test_3d_without_an_exact_route_takes_the_lattice_route(monkeypatch):
 def test_3d_without_exact_or_lattice_route_falls_back_to_npso_restarts(monkeypatch):
     import uavplan.lattice as lattice
 
-    monkeypatch.setattr(auto, "best_plane_route", lambda scenario, inflate: None)
-    monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: None)
+    monkeypatch.setattr(auto, "best_plane_route", lambda *args: None)
+    monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: NO_ROUTE)
     monkeypatch.setattr(lattice, "lattice_route",
                         lambda scenario, inflate: lattice.LatticeRoute(None, 1.0, "none"))
     s = parse_scenario(scene(planner={"particles": 20, "iterations": 30, "seed": 1}))

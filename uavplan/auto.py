@@ -50,6 +50,8 @@ REFINE = 8  # golden-section steps on the best tilt
 POLISH = False  # polish the best plane route in 3D (L-BFGS-B): measured no gain, see README
 PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
 MAX_DISCS = 400  # discs a corridor search may grow to (the tangent graph grows as n^2)
+MAX_MISSES = 3  # corridors without a route before a search gives up (each twice as wide)
+ROUTE_BUDGET = 2.0  # s: planes after this are skipped, and profiles once a route passed
 FALLBACK_BUDGET = 5.0  # s of n-PSO restarts when no route exists
 _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
@@ -76,30 +78,38 @@ def plan_auto(scenario, progress=None):
     from .columns import Columns
 
     began = time.perf_counter()
+    deadline = began + ROUTE_BUDGET
     need = required_clearance(scenario)
     columns = Columns.of(scenario.zones)
     inflate = _route_inflate(scenario)
     reach = scenario.clearance + inflate
-    candidates: list[tuple[np.ndarray, str]] = []
-    reason = ""
-    route = cruise_route(scenario, columns, reach, None, MAX_DISCS)
-    if route is None and scenario.planar:  # a gap narrower than the margin? the exporter's need
-        route = cruise_route(scenario, columns, scenario.clearance + TIGHT_INFLATE, None,
-                             MAX_DISCS, max_bulge=TIGHT_BULGE)
-    if route is not None:
-        candidates.append((route.points, "route"))
+    best, reason = None, ""
+
+    def consider(points) -> None:
+        nonlocal best
+        if points is not None:
+            best = _shortest_feasible(scenario, [(points, "route")], need, best)
+
+    straight = cruise_route(scenario, columns, reach, None, MAX_DISCS, MAX_MISSES)
+    if straight.points is None and scenario.planar:  # a gap narrower than the margin?
+        straight = cruise_route(scenario, columns, scenario.clearance + TIGHT_INFLATE, None,
+                                MAX_DISCS, MAX_MISSES, max_bulge=TIGHT_BULGE)
+    consider(straight.points)
     if not scenario.planar:
-        candidates += [(r.points, "route") for r in
-                       (cruise_route(scenario, columns, reach, level, MAX_DISCS)
-                        for level in cruise_levels(scenario, columns, reach)) if r is not None]
         if len(scenario.zones.spheres.index):
-            plane = best_plane_route(scenario, inflate)
+            plane = best_plane_route(scenario, inflate, deadline)
             if plane is not None:
                 if POLISH:
-                    candidates.append((polish(scenario, plane), "polished"))
-                candidates.append((plane.points, "route"))
-    best = _shortest_feasible(scenario, candidates, need)
-    if best is None and scenario.planar and not columns.covered:
+                    consider(polish(scenario, plane))
+                consider(plane.points)
+        for level in reversed(cruise_levels(scenario, columns, reach)):  # fewest discs first
+            late = time.perf_counter() - deadline
+            if late > ROUTE_BUDGET or (best is not None and late > 0):
+                break
+            consider(cruise_route(scenario, columns, reach, level, MAX_DISCS, MAX_MISSES).points)
+    none_exists = (scenario.planar and straight.points is None and straight.proven
+                   and not columns.covered)
+    if best is None and none_exists:
         reason = _planar_reason(scenario)
     if best is None and not scenario.planar:  # no route (or none passed the check)
         from .lattice import lattice_route
@@ -110,15 +120,14 @@ def plan_auto(scenario, progress=None):
             best = _shortest_feasible(scenario, [(grid.points, "lattice")], need)
     if progress is not None:
         progress(1, 1)
-    if best is None and not (scenario.planar and route is None and not columns.covered):
+    if best is None and not none_exists:
         return _fallback(scenario, began, progress, reason)
     return _result(scenario, best, began, reason)
 
 
-def _shortest_feasible(scenario, candidates, need: float):
-    """(points, length, clearance, curve) of the shortest candidate that clears every zone
-    by ``need`` (exact segment distances) inside the bounds, or None."""
-    best = None
+def _shortest_feasible(scenario, candidates, need: float, best=None):
+    """(points, length, clearance, curve) of the shortest of ``best`` and the candidates
+    that clear every zone by ``need`` (exact segment distances) inside the bounds, or None."""
     for points, curve in candidates:
         length = float(path_lengths(points[None])[0])
         if best is not None and length >= best[1]:
@@ -139,16 +148,20 @@ def _route_inflate(scenario) -> float:
     return float(np.clip(spare - 1e-3, TIGHT_INFLATE, ROUTE_INFLATE))
 
 
-def best_plane_route(scenario, inflate: float = ROUTE_INFLATE) -> PlaneRoute | None:
+def best_plane_route(scenario, inflate: float = ROUTE_INFLATE,
+                     deadline: float | None = None) -> PlaneRoute | None:
     """The shortest route over planes through start and goal: :data:`TILTS` tilts, then
-    a golden-section search (:data:`REFINE` steps) within one step of the best."""
+    a golden-section search (:data:`REFINE` steps) within one step of the best; planes
+    not yet searched at ``deadline`` (``time.perf_counter()``) are skipped."""
     routes = {}
 
     def length(tilt: float) -> float:
         tilt = float(np.mod(tilt, math.pi))
         if tilt not in routes:
+            if deadline is not None and time.perf_counter() > deadline:
+                return math.inf
             routes[tilt] = plane_route(scenario, inflate=inflate, tilt=tilt,
-                                       max_discs=MAX_DISCS)
+                                       max_discs=MAX_DISCS, max_misses=MAX_MISSES)
         route = routes[tilt]
         return math.inf if route is None else route.length
 

@@ -38,27 +38,29 @@ LEVELS = 4  # cruise altitudes tried besides the straight profile (see :func:`cr
 class CruiseRoute:
     """A route over one profile (local ENU m)."""
 
-    points: np.ndarray  # (n, 3) polyline from start to goal
-    length: float  # m, 3D length of the polyline
+    points: np.ndarray | None  # (n, 3) polyline from start to goal; None: no track found
+    length: float  # m, 3D length of the polyline (inf without one)
     cruise: float | None  # m, cruise altitude; None: the straight profile
-    proven: bool  # the plan-view track is the shortest for this profile's discs
+    proven: bool  # the track is the shortest for this profile's discs (or none exists)
     discs: int  # discs in the last corridor searched
 
 
 def cruise_route(scenario, columns, clearance: float, cruise: float | None = None,
-                 max_discs: float = math.inf, max_bulge: float = 0.01) -> CruiseRoute | None:
+                 max_discs: float = math.inf, max_misses: float = math.inf,
+                 max_bulge: float = 0.01) -> CruiseRoute:
     """The shortest route over the profile ``cruise`` keeping ``clearance`` m (plan
-    view and height) from every zone of ``columns``; None when the corridor search finds
-    no track (see :func:`uavplan.exact.corridor_route` for ``max_discs``)."""
+    view and height) from every zone of ``columns``; its ``points`` are None when the
+    corridor search finds no track (:func:`uavplan.exact.corridor_route` for
+    ``max_discs`` and ``max_misses``)."""
     start, goal = scenario.start.astype(float), scenario.goal.astype(float)
     low, high = _band(start, goal, columns, clearance, cruise)
     centers, radii = columns.discs(clearance, low, high)
     bmin, bmax = scenario.bounds_min, scenario.bounds_max
     walls = [[1.0, 0.0, bmax[0]], [-1.0, 0.0, -bmin[0]], [0.0, 1.0, bmax[1]],
              [0.0, -1.0, -bmin[1]]]
-    found = corridor_route(start[:2], goal[:2], centers, radii, walls, max_discs)
+    found = corridor_route(start[:2], goal[:2], centers, radii, walls, max_discs, max_misses)
     if found.route is None:
-        return None
+        return CruiseRoute(None, math.inf, cruise, found.proven, found.discs)
     track = found.route.polyline(max_bulge=max_bulge)
     points = _lift(track, start, goal, cruise)
     np.clip(points, bmin, bmax, out=points)

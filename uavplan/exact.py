@@ -208,15 +208,17 @@ class CorridorRoute:
     discs: int  # discs in the last corridor searched
 
 
-def corridor_route(start, goal, centers, radii, walls=None,
-                   max_discs: float = math.inf) -> CorridorRoute:
+def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = math.inf,
+                   max_misses: float = math.inf) -> CorridorRoute:
     """:func:`shortest_route` searched in a rectangle about the start-goal segment that
     widens until it proves the route: every path as short lies in the ellipse with foci
     start and goal and that length as major axis, so once the ellipse is inside the
     rectangle no disc outside can matter. Starts with the rectangle holding the
     :data:`CORRIDOR_DISCS` discs nearest the segment; stops unproven when the next
     rectangle would hold more than ``max_discs`` discs (the route found is still valid:
-    the rectangle's sides are walls). Units as :func:`shortest_route`."""
+    the rectangle's sides are walls), at once, without a route, when the first one
+    does, and after ``max_misses`` corridors (each twice as wide) held no route.
+    Units as :func:`shortest_route`."""
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
     centers = np.asarray(centers, float).reshape(-1, 2)
@@ -238,8 +240,11 @@ def corridor_route(start, goal, centers, radii, walls=None,
                 float(np.median(radii)) * 4.0 if len(radii) else 0.0, 1e-3)
     every = float(max(np.abs(across).max() + radii.max(), along.max() - span + radii.max(),
                       radii.max() - along.min())) if len(radii) else 0.0
+    misses = 0
     while True:
         keep = inside(width)
+        if keep.sum() > max_discs:  # even the narrowest corridor is too crowded
+            return CorridorRoute(None, False, int(keep.sum()))
         sides = np.array([[*normal, width + normal @ start], [*-normal, width - normal @ start],
                           [*axis, span + width + axis @ start], [*-axis, width - axis @ start]])
         whole = width >= every
@@ -249,6 +254,9 @@ def corridor_route(start, goal, centers, radii, walls=None,
         if route is None:
             if whole:
                 return CorridorRoute(None, True, count)
+            misses += 1
+            if misses >= max_misses:
+                return CorridorRoute(None, False, count)
             wider = 2.0 * width
         else:
             excess = max(route.length - span, 0.0)
@@ -485,11 +493,11 @@ def plane_frame(scenario, tilt: float) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0, max_bulge: float = 0.01,
-                max_discs: float = math.inf) -> PlaneRoute | None:
+                max_discs: float = math.inf, max_misses: float = math.inf) -> PlaneRoute | None:
     """The shortest route in the plane :func:`plane_frame` (``tilt``) from start to goal
     that keeps ``scenario.clearance + inflate`` m from every zone and stays inside the
-    bounds; None when that plane holds none. With ``max_discs`` the search is a
-    :func:`corridor_route` that may stop short of proving the route shortest."""
+    bounds; None when that plane holds none. With ``max_discs`` or ``max_misses`` the
+    search is a :func:`corridor_route` that may stop short of a proof."""
     origin, e1, e2 = plane_frame(scenario, tilt)
     normal = np.cross(e1, e2)
     rel = scenario.nfz_centers - origin
@@ -508,7 +516,8 @@ def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0, max_bulge: fl
         walls.append([-row[0], -row[1], origin[axis] - scenario.bounds_min[axis]])
     to_plane = np.column_stack([(scenario.start - origin) @ e1, (scenario.start - origin) @ e2])
     goal = np.array([(scenario.goal - origin) @ e1, (scenario.goal - origin) @ e2])
-    route = corridor_route(to_plane[0], goal, centers, radii, walls, max_discs).route
+    route = corridor_route(to_plane[0], goal, centers, radii, walls, max_discs,
+                           max_misses).route
     if route is None:
         return None
     flat = route.polyline(max_bulge=max_bulge)
