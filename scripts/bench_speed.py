@@ -1,27 +1,31 @@
-"""Speed benchmark: our swarm kernel vs a per-particle loop vs pyswarms, and scaling in NFZ.
+"""Speed benchmark: our swarm kernel vs a per-particle loop vs pyswarms, the default
+planner, and scaling in NFZ.
 
 Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
 
 1. Case 10 of the paper (200 particles x 150 iterations, 40 NFZ, planar):
-   * ``uavplan``: a full :func:`uavplan.planner.plan` (whole swarm as arrays);
+   * ``uavplan kernel``: a full n-PSO :func:`uavplan.planner.plan` (whole swarm as arrays);
    * ``per-particle loop``: the same n-PSO loop, but each evaluation fits
      ``scipy.interpolate.splprep(s=0.2)`` through each particle's nodes, samples
      it and computes the same cost (length + depth penalty on exact segment
      distances) particle by particle, as a straightforward Python port of the
      paper would;
    * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planner.PathProblem`;
-   * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core.
+   * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core, and the
+     default planner (``auto``).
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
-   planned with the default settings (n-PSO, 100 x 100), and how time grows.
+   planned with the default settings (auto) and with n-PSO 100 x 100.
 3. 10,000 spheres in a 400 m x 400 m x 80 m scene (radius 0.5-2 m, clearance 1 m),
    10,000 tiny ones (2-10 cm, clearance 0.5 m), and 10,000 tiny ones packed into a
    20 m cube on the straight line: default settings, goal <= 10 s on one core; the
    mission export (reduction and flown-leg check) is timed too.
 4. Issue 11's airspace goal: a 10 km x 10 km x 150 m scene with 1,000 polygon prisms
    (32 vertices) and 1,000 vertical cylinders (radius 10-50 m, ground to 20-250 m,
-   clearance 5 m), default settings (goal <= 5 s on one core), n-PSO 100 x 100 on the
-   exact solids, and the same n-PSO with each solid replaced by a sphere of its radius
-   at the same place (per-zone speed of the solid kernel against the sphere kernel).
+   clearance 5 m): default settings (goal <= 5 s on one core, feasible), n-PSO 100 x 100
+   on the exact solids, the same n-PSO with each solid replaced by a sphere of its
+   radius at the same place (per-zone speed of the solid kernel against the sphere
+   kernel), and the user's path as processes: ``uavplan plan -o mission.plan`` then
+   ``uavplan check`` of that file (0 unsafe legs: exit 0).
 
 Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
 ``--profile`` adds a cProfile of the case-10 plan.
@@ -31,7 +35,11 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import json
 import pstats
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -61,16 +69,18 @@ def main() -> None:
     parser.add_argument("--skip-loop", action="store_true", help="skip the slow per-particle loop")
     args = parser.parse_args()
     scenario = load_scenario(CASE10)
-    plan(scenario, iterations=2)  # warm caches and imports
+    plan(scenario, algorithm="npso", iterations=2)  # warm caches and imports
     print(f"case 10: {scenario.planner.particles} particles x {scenario.planner.iterations}"
           f" iterations, {scenario.nfz_count} NFZ, K = {DEFAULT_HANDLES} handles,"
           f" M = {default_samples(scenario)} samples")
-    ours = _timed(lambda: plan(scenario), REPEATS)
-    print(f"  uavplan kernel     {ours:8.3f} s   (best of {REPEATS})")
+    ours = _timed(lambda: plan(scenario, algorithm="npso"), REPEATS)
+    print(f"  uavplan kernel     {ours:8.3f} s   (n-PSO, best of {REPEATS})")
     variants = {a: _timed(lambda a=a: plan(scenario, algorithm=a), REPEATS)
                 for a in ("cpso", "wpso")}
     others = ", ".join(f"{a} {t:.3f} s" for a, t in variants.items())
     print(f"  same kernel, other variants: {others}; n-PSO / w-PSO {ours / variants['wpso']:.2f}")
+    default = _timed(lambda: plan(scenario), REPEATS)
+    print(f"  default (auto)     {default:8.3f} s   (best of {REPEATS})")
     if not args.skip_loop:
         loop = _timed(lambda: per_particle_plan(scenario), 1)
         print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan  (one run)")
@@ -80,49 +90,63 @@ def main() -> None:
               f"  (best of {REPEATS})")
     if args.profile:
         profiler = cProfile.Profile()
-        profiler.runcall(plan, scenario)
+        profiler.runcall(plan, scenario, algorithm="npso")
         pstats.Stats(profiler).sort_stats("tottime").print_stats(8)
-    print("scale: 5 km x 5 km x 150 m, default settings (n-PSO, 100 x 100)")
+    print("scale: 5 km x 5 km x 150 m spheres, default settings (auto) and n-PSO 100 x 100")
     previous = None
     for count in SCALE_COUNTS:
         scene = scale_scene(count)
-        began = time.perf_counter()
-        result = plan(scene)
-        took = time.perf_counter() - began
-        growth = f"  {took / previous[1]:4.1f}x time for {count / previous[0]:.1f}x NFZ" \
-            if previous else ""
-        print(f"  {count:5d} NFZ  {took:7.3f} s  M = {result.sample_count}"
-              f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
-              f"  length {result.length:7.0f} m{growth}")
+        took = _row(f"{count} auto", scene)
+        if previous:
+            print(f"    {took / previous[1]:4.1f}x time for {count / previous[0]:.1f}x NFZ")
+        _row(f"{count} n-PSO", scene, algorithm="npso")
         previous = (count, took)
-    print("10,000 NFZ in 400 m x 400 m x 80 m, default settings (n-PSO, 100 x 100)")
+    print("10,000 NFZ in 400 m x 400 m x 80 m, default settings (auto)")
     for kind in DENSE_KINDS:
-        scene = dense_scene(kind)
-        began = time.perf_counter()
-        result = plan(scene)
-        took = time.perf_counter() - began
-        line = (f"  {kind:8s} {took:7.3f} s  M = {result.sample_count}"
-                f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
-                f"  length {result.length:5.0f} m  ({result.curve})")
-        if result.feasible:
-            began = time.perf_counter()
-            exported = export_mission(result.path, scene, ExportSettings())
-            line += (f"; export {time.perf_counter() - began:.3f} s,"
-                     f" {len(exported.mission.items)} items")
-        print(line)
-
+        _row(kind, dense_scene(kind), export=True)
     print("airspace: 10 km x 10 km x 150 m, 1,000 prisms (32 vertices) + 1,000 cylinders")
     scene = airspace_scene()
-    spheres = airspace_scene(solids=False)
-    for label, kwargs, which in (("default", {}, scene), ("n-PSO", {"algorithm": "npso"}, scene),
-                                 ("as spheres", {"algorithm": "npso"}, spheres)):
+    print(f"  straight line {np.linalg.norm(scene.goal - scene.start):.1f} m (no path is shorter)")
+    _row("default", scene, export=True)
+    _row("n-PSO", scene, algorithm="npso")
+    _row("as spheres", airspace_scene(solids=False), algorithm="npso")
+    _mission_row(scene)
+
+
+def _row(label: str, scene: Scenario, export: bool = False, **options) -> float:
+    """Plan ``scene`` once and print a row (time, feasibility, length, clearance; with
+    ``export``, the mission export's time); returns the plan's wall time, s."""
+    began = time.perf_counter()
+    result = plan(scene, **options)
+    took = time.perf_counter() - began
+    line = (f"  {label:10s} {took:7.3f} s  {'feasible' if result.feasible else 'INFEASIBLE'}"
+            f"  length {result.length:8.1f} m  min clearance {result.min_clearance:6.2f} m"
+            f"  ({result.algorithm}, {result.curve})")
+    if export and result.feasible:
         began = time.perf_counter()
-        result = plan(which, **kwargs)
-        took = time.perf_counter() - began
-        print(f"  {label:10s} {took:7.3f} s  M = {result.sample_count}"
-              f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
-              f"  length {result.length:6.0f} m  min clearance {result.min_clearance:7.2f} m"
-              f"  ({result.algorithm}, {result.curve})")
+        exported = export_mission(result.path, scene, ExportSettings())
+        line += (f"; export {time.perf_counter() - began:.3f} s,"
+                 f" {len(exported.mission.items)} items")
+    print(line)
+    return took
+
+
+def _mission_row(scene: Scenario) -> None:
+    """The user's path, as processes: ``uavplan plan -o .plan`` (ArduPilot track margin),
+    then ``uavplan check`` of the written file; wall times and exit codes."""
+    with tempfile.TemporaryDirectory() as folder:
+        data, mission = Path(folder) / "scene.json", Path(folder) / "mission.plan"
+        data.write_text(json.dumps(scene.to_dict()))
+        timings = []
+        for args in (["plan", str(data), "-q", "-o", str(mission)],
+                     ["check", str(mission), str(data)]):
+            began = time.perf_counter()
+            run = subprocess.run([sys.executable, "-m", "uavplan", *args], capture_output=True,
+                                 text=True, check=False)
+            timings.append(f"uavplan {args[0]} {time.perf_counter() - began:.2f} s exit"
+                           f" {run.returncode}")
+        print(f"  mission    {'; '.join(timings)}; {run.stdout.strip().splitlines()[-1]}")
+
 
 def airspace_scene(count: int = 1000, seed: int = 7, solids: bool = True) -> Scenario:
     """``count`` seeded prisms (32 vertices) and ``count`` cylinders, radius 10-50 m, from
