@@ -37,9 +37,10 @@ import time
 import numpy as np
 
 from .cost import path_lengths
-from .cruise import cruise_levels, cruise_route
+from .cruise import CLIMB_SLOPE, STEEP_SLOPE, cruise_levels, cruise_route
 from .exact import PlaneRoute, plane_route
 from .flyable import check_columns, required_clearance
+from .taut import tighten
 
 ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
 TIGHT_INFLATE = 0.0205  # m: just above the 2 cm rounding margin, when 0.05 m finds no route
@@ -52,6 +53,7 @@ PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
 MAX_DISCS = 400  # discs a corridor search may grow to (the tangent graph grows as n^2)
 MAX_MISSES = 3  # corridors without a route before a search gives up (each twice as wide)
 ROUTE_BUDGET = 2.0  # s: planes after this are skipped, and profiles once a route passed
+TAUT_BUDGET = 1.0  # s: no tightening round starts after this (uavplan.taut)
 FALLBACK_BUDGET = 5.0  # s of n-PSO restarts when no route exists
 _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
@@ -102,11 +104,13 @@ def plan_auto(scenario, progress=None):
                 if POLISH:
                     consider(polish(scenario, plane))
                 consider(plane.points)
-        for level in reversed(cruise_levels(scenario, columns, reach)):  # fewest discs first
+        levels = reversed(cruise_levels(scenario, columns, reach))  # fewest discs first
+        for level, slope in ((h, k) for h in levels for k in (CLIMB_SLOPE, STEEP_SLOPE)):
             late = time.perf_counter() - deadline
             if late > ROUTE_BUDGET or (best is not None and late > 0):
                 break
-            consider(cruise_route(scenario, columns, reach, level, MAX_DISCS, MAX_MISSES).points)
+            consider(cruise_route(scenario, columns, reach, level, MAX_DISCS, MAX_MISSES,
+                                  slope=slope).points)
     none_exists = (scenario.planar and straight.points is None and straight.proven
                    and not columns.covered)
     if best is None and none_exists:
@@ -118,6 +122,10 @@ def plan_auto(scenario, progress=None):
         reason = grid.reason
         if grid.points is not None:
             best = _shortest_feasible(scenario, [(grid.points, "lattice")], need)
+    if best is not None and scenario.nfz_count:
+        taut = tighten(best[0], scenario.zones, need, scenario.bounds_min, scenario.bounds_max,
+                       time.perf_counter() + TAUT_BUDGET)
+        best = _shortest_feasible(scenario, [(taut, best[3])], need, best)
     if progress is not None:
         progress(1, 1)
     if best is None and not none_exists:

@@ -7,7 +7,8 @@ A profile gives the altitude as a function of the distance ``s`` flown in plan v
 * **straight** (``cruise`` None): from the start's altitude to the goal's, linear in
   ``s`` — altitudes within ``[min, max]`` of the two everywhere;
 * **cruise** at ``h`` (at or above start and goal): ``min(h, z_start + k s,
-  z_goal + k (L - s))``, climbing and descending at :data:`CLIMB_SLOPE` ``k``.
+  z_goal + k (L - s))``, climbing and descending at slope ``k`` (:data:`CLIMB_SLOPE`,
+  or :data:`STEEP_SLOPE` to top zones close to start or goal).
 
 A track point ``p`` has ``s >= |p - start|`` and ``L - s >= |p - goal|`` (plan view), so
 over a zone's widest disc the profile is never lower than ``min(h, z_start + k (d_start
@@ -31,6 +32,7 @@ import numpy as np
 from .exact import corridor_route
 
 CLIMB_SLOPE = 0.25  # m of climb (or descent) per m flown in plan view (14 degrees)
+STEEP_SLOPE = 1.0  # the steep variant of each cruise level (45 degrees)
 LEVELS = 4  # cruise altitudes tried besides the straight profile (see :func:`cruise_levels`)
 
 
@@ -47,13 +49,14 @@ class CruiseRoute:
 
 def cruise_route(scenario, columns, clearance: float, cruise: float | None = None,
                  max_discs: float = math.inf, max_misses: float = math.inf,
-                 max_bulge: float = 0.01) -> CruiseRoute:
+                 max_bulge: float = 0.01, slope: float = CLIMB_SLOPE) -> CruiseRoute:
     """The shortest route over the profile ``cruise`` keeping ``clearance`` m (plan
-    view and height) from every zone of ``columns``; its ``points`` are None when the
+    view and height) from every zone of ``columns``, climbing and descending at
+    ``slope`` (m per m in plan view); its ``points`` are None when the
     corridor search finds no track (:func:`uavplan.exact.corridor_route` for
     ``max_discs`` and ``max_misses``)."""
     start, goal = scenario.start.astype(float), scenario.goal.astype(float)
-    low, high = _band(start, goal, columns, clearance, cruise)
+    low, high = _band(start, goal, columns, clearance, cruise, slope)
     centers, radii = columns.discs(clearance, low, high)
     bmin, bmax = scenario.bounds_min, scenario.bounds_max
     walls = [[1.0, 0.0, bmax[0]], [-1.0, 0.0, -bmin[0]], [0.0, 1.0, bmax[1]],
@@ -62,7 +65,7 @@ def cruise_route(scenario, columns, clearance: float, cruise: float | None = Non
     if found.route is None:
         return CruiseRoute(None, math.inf, cruise, found.proven, found.discs)
     track = found.route.polyline(max_bulge=max_bulge)
-    points = _lift(track, start, goal, cruise)
+    points = _lift(track, start, goal, cruise, slope)
     np.clip(points, bmin, bmax, out=points)
     points[0], points[-1] = start, goal
     length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
@@ -84,19 +87,19 @@ def cruise_levels(scenario, columns, clearance: float, count: int = LEVELS) -> l
     return sorted({lowest, top, *(min(top, t) for t in inner)})
 
 
-def _band(start, goal, columns, clearance: float, cruise: float | None):
+def _band(start, goal, columns, clearance: float, cruise: float | None, slope: float):
     """Lowest and highest altitude (m) the profile can have over each zone's disc."""
     if cruise is None:
         return min(start[2], goal[2]), max(start[2], goal[2])
     centers, reach = columns.reach(clearance)
     from_start = np.maximum(np.linalg.norm(centers - start[:2], axis=1) - reach, 0.0)
     from_goal = np.maximum(np.linalg.norm(centers - goal[:2], axis=1) - reach, 0.0)
-    low = np.minimum(cruise, np.minimum(start[2] + CLIMB_SLOPE * from_start,
-                                        goal[2] + CLIMB_SLOPE * from_goal))
+    low = np.minimum(cruise, np.minimum(start[2] + slope * from_start,
+                                        goal[2] + slope * from_goal))
     return low, cruise
 
 
-def _lift(track: np.ndarray, start, goal, cruise: float | None) -> np.ndarray:
+def _lift(track: np.ndarray, start, goal, cruise: float | None, slope: float) -> np.ndarray:
     """The plan-view polyline ``track`` (n, 2) with altitudes from the profile, and a
     vertex added wherever the profile bends."""
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))])
@@ -104,7 +107,7 @@ def _lift(track: np.ndarray, start, goal, cruise: float | None) -> np.ndarray:
     if cruise is None:
         z = start[2] + (goal[2] - start[2]) * (s / total if total > 0 else 0.0 * s)
         return np.column_stack([track, z])
-    k = CLIMB_SLOPE
+    k = slope
     top = (cruise - start[2]) / k, total - (cruise - goal[2]) / k
     bends = [top[0], top[1]] if top[0] <= top[1] else [(goal[2] - start[2] + k * total) / (2 * k)]
     bends = [b for b in bends if 0.0 < b < total]
