@@ -26,6 +26,8 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
    radius at the same place (per-zone speed of the solid kernel against the sphere
    kernel), and the user's path as processes: ``uavplan plan -o mission.plan`` then
    ``uavplan check`` of that file (0 unsafe legs: exit 0).
+5. Single solids in a 100 m box (a prism, a cylinder, a cylinder lower than the goal,
+   three mixed shapes): the default planner's length against n-PSO's best of seeds 1-5.
 
 Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
 ``--profile`` adds a cProfile of the case-10 plan.
@@ -61,6 +63,20 @@ SCALE_SIDE = 5000.0  # m
 SCALE_HEIGHT = 150.0  # m
 AIRSPACE_SIDE = 10_000.0  # m
 DENSE_KINDS = ("spheres", "tiny", "cluster")
+SMALL_BOX = {"name": "solids", "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+             "bounds": {"min": [0, 0, 0], "max": [100, 100, 40]}, "start": [5, 5, 10],
+             "goal": [95, 90, 20], "clearance": 1.0,
+             "planner": {"particles": 30, "iterations": 40}}
+SOLID_SCENES = {
+    "prism": [{"shape": "prism", "polygon": [[40, 30], [65, 35], [60, 70], [35, 60]],
+               "ceiling": 30}],
+    "cylinder": [{"shape": "cylinder", "center": [50, 50], "radius": 15, "ceiling": 30}],
+    "low cylinder": [{"shape": "cylinder", "center": [50, 50], "radius": 15, "ceiling": 12}],
+    "mixed": [{"shape": "cylinder", "center": [50, 50], "radius": 12, "ceiling": 35},
+              {"shape": "prism", "polygon": [[20, 20], [35, 22], [30, 40]], "floor": 5,
+               "ceiling": 25},
+              {"center": [70, 75, 15], "radius": 8}],
+}
 
 
 def main() -> None:
@@ -111,6 +127,14 @@ def main() -> None:
     _row("n-PSO", scene, algorithm="npso")
     _row("as spheres", airspace_scene(solids=False), algorithm="npso")
     _mission_row(scene)
+    print("solids: default (auto) against n-PSO's best of seeds 1-5, 100 m x 100 m x 40 m")
+    for label, zones in SOLID_SCENES.items():
+        scene = parse_scenario({**SMALL_BOX, "nfz": zones}, source=f"<{label}>")
+        auto = plan(scene)
+        swarm = min((plan(scene, algorithm="npso", seed=k) for k in range(1, 6)),
+                    key=lambda r: r.length if r.feasible else float("inf"))
+        print(f"  {label:14s} auto {auto.length:7.2f} m ({auto.wall_time:.3f} s)"
+              f"  n-PSO {swarm.length:7.2f} m  auto / n-PSO {auto.length / swarm.length:.4f}")
 
 
 def _row(label: str, scene: Scenario, export: bool = False, **options) -> float:

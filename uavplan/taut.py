@@ -14,7 +14,8 @@ every zone (:meth:`uavplan.zones.Zones.clearance`):
    between its neighbours, by the largest of 1, 1/2, ..., 1/2^:data:`HALVINGS` of the
    way that keeps both its legs clear, and **slide** it by the best of a few axis
    steps that shortens its legs and keeps them clear (a vertex held by a zone moves
-   along it). Rounds stop when one gains less than :data:`GAIN`.
+   along it). Rounds stop when one gains less than :data:`GAIN`;
+3. **settle** — when the rounds gained, SLSQP on the vertices (:func:`_settle`).
 
 No step makes the route longer (|a - p| + |p - b| is convex in p and smallest on the
 chord; a slide is taken only when it shortens) or lets a leg come closer than ``need``
@@ -44,7 +45,7 @@ def tighten(points: np.ndarray, zones, need: float, low: np.ndarray, high: np.nd
     zones = _near(points, zones, need)
     need = need + SLACK
     path = _shortcut(points, zones, need)
-    length = _length(path)
+    length = first = _length(path)
     for _ in range(ROUNDS):
         if time.perf_counter() > deadline:
             break
@@ -57,7 +58,9 @@ def tighten(points: np.ndarray, zones, need: float, low: np.ndarray, high: np.nd
             break
         length = shorter
     path = _shortcut(path, zones, need)
-    return path if time.perf_counter() > deadline else _settle(path, zones, need, low, high)
+    if time.perf_counter() > deadline or length > first * (1.0 - GAIN):
+        return path  # out of time, or already taut (a route around spheres): no SLSQP
+    return _settle(path, zones, need, low, high)
 
 
 def _length(path: np.ndarray) -> float:
