@@ -23,6 +23,8 @@ from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.item import (
+    MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
     MAV_MISSION_TYPE_FENCE,
@@ -40,6 +42,7 @@ pytestmark = [
 ROOT = Path(__file__).resolve().parent.parent
 IRCHEL = ROOT / "missions" / "irchel-park.json"
 PLANAR = ROOT / "missions" / "irchel-park-planar.json"
+AIRSPACE = ROOT / "missions" / "irchel-airspace.json"  # zone files: prisms and cylinders
 
 
 def _plan(tmp_path: Path, scenario: Path, name: str, *options: str) -> Path:
@@ -153,9 +156,27 @@ def test_ardupilot_flies_a_planar_waypoints_file_uploaded_by_mavsdk(tmp_path):
         _fly_and_check(tmp_path, vehicle, mission_file, PLANAR)
 
 
+def test_ardupilot_flies_an_airspace_plan_with_polygon_and_circle_fences(tmp_path):
+    """ED-269 and GeoJSON zones -> prisms and cylinders -> a .plan whose fence has
+    polygon and circle exclusions -> uploaded by both stacks and held as sent, fence
+    included -> flown; the track clears every zone of the scenario and its zone files."""
+    mission_file = _plan(tmp_path, AIRSPACE, "airspace.plan", "--geofence")
+    fence = {item.command for item in read_mission(mission_file).fence}
+    assert fence == {MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+                     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION}
+    with sitl.start_ardupilot(tmp_path, _home(mission_file)) as vehicle:
+        for via in ("mavsdk", "pymavlink"):
+            _upload(mission_file, vehicle.url, "--via", via)
+            _vehicle_holds(mission_file, vehicle.url, "ardupilot", fence=True)
+        _fly_and_check(tmp_path, vehicle, mission_file, AIRSPACE)
+
+
 def test_px4_uploads_verify_from_boot_then_a_px4_mission_flies_clear(tmp_path):
     mission_file = _plan(tmp_path, IRCHEL, "irchel-px4.plan", "--firmware", "px4", "--geofence")
+    airspace = _plan(tmp_path, AIRSPACE, "airspace-px4.plan", "--firmware", "px4", "--geofence")
     with sitl.start_px4(tmp_path, _home(mission_file), speed=10) as vehicle:
         _consecutive_uploads(tmp_path, vehicle, "px4")
+        _upload(airspace, vehicle.url, "--via", "pymavlink")  # polygon and circle exclusions
+        _vehicle_holds(airspace, vehicle.url, "px4", fence=True)
         _upload(mission_file, vehicle.url, "--via", "mavsdk")
         _fly_and_check(tmp_path, vehicle, mission_file, IRCHEL)
