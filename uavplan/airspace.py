@@ -26,6 +26,13 @@ conservative). A unit or reference we do not support (e.g. ``WGS84`` ellipsoid
 heights) or any malformed zone is :class:`~uavplan.errors.ScenarioError` (exit 2)
 naming the file, the zone's identifier and the field.
 
+Names: each zone is named for messages (:func:`uavplan.scenario.zone_label`): an ED-269
+zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feature by
+its ``id`` (else its ``identifier`` property) and its ``name`` property; either alone
+when only one is given, and no name without both. A zone of several volumes (polygons of
+a ``MultiPolygon``) names each, ``CHE-IRC-002 (Crane) volume 2 of 3``. Whitespace runs
+become one space and a name is cut to :data:`~uavplan.scenario.MAX_ZONE_NAME` characters.
+
 Filters: ``at`` (an aware :class:`datetime.datetime`) keeps only zones whose
 ``applicability`` covers it — its dates (``permanent: "YES"``, or
 ``startDateTime``..``endDateTime``) and its daily ``schedule``, as
@@ -48,7 +55,7 @@ from .applicability import parse_time as parse_time  # re-exported: the CLI's --
 from .errors import ScenarioError
 from .fileio import read_input
 from .jsonfields import FieldReader, kind, shown
-from .scenario import MAX_COORDINATE, MAX_LENGTH, Origin
+from .scenario import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, Origin
 
 FOOT = 0.3048  # m
 UNITS = {"M": 1.0, "FT": FOOT}
@@ -65,6 +72,7 @@ class AirspaceZone:
     restriction: str | None
     windows: list[Period] | None  # None: always active
     source: str = field(default="")
+    name: str | None = None  # for messages: "CHE-IRC-002 (Crane)"; None: unnamed
 
     def active(self, at: datetime | None) -> bool:
         """Whether the zone counts at ``at`` (aware; None: always)."""
@@ -134,6 +142,9 @@ class _Reader(FieldReader):
                 self.fail(f"{pat}.type", f"unsupported projection {shown(str(kind_))!r}"
                           " (Polygon or Circle)")
             zones.append(AirspaceZone(entry, ident, restriction, windows))
+        for j, zone in enumerate(zones):
+            zone.name = zone_name(feature.get("identifier"), feature.get("name"), j,
+                                  len(zones), "volume")
         return zones
 
     def geojson(self, feature: Any, i: int) -> list[AirspaceZone]:
@@ -168,7 +179,13 @@ class _Reader(FieldReader):
         else:
             self.fail(f"{at}.type", f"unsupported geometry {shown(str(kind_))!r}"
                       " (Polygon, MultiPolygon, or Point with a radius)")
-        return [AirspaceZone(e, ident, restriction, windows) for e in entries]
+        primary = feature.get("id")
+        if not _nameable(primary):
+            primary = props.get("identifier")
+        noun = "polygon" if kind_ == "MultiPolygon" else "volume"
+        return [AirspaceZone(e, ident, restriction, windows,
+                             name=zone_name(primary, props.get("name"), k, len(entries), noun))
+                for k, e in enumerate(entries)]
 
     # --- fields -----------------------------------------------------------------------
 
@@ -258,6 +275,35 @@ class _Reader(FieldReader):
         if math.isfinite(ceiling):
             entry["ceiling"] = ceiling
         return entry
+
+
+def zone_name(identifier: Any, name: Any, part: int = 0, parts: int = 1,
+              noun: str = "volume") -> str | None:
+    """A file zone's name for messages: ``identifier (name)``, either alone, or None;
+    ``... volume 2 of 3`` for ``part`` 1 of a zone of ``parts`` volumes. Strings (and a
+    GeoJSON id's integers) count; whitespace runs become one space, unprintable
+    characters are escaped and the result fits :data:`~uavplan.scenario.MAX_ZONE_NAME`."""
+    words = [_clean(x) for x in (identifier, name) if _nameable(x)]
+    words = [w for w in words if w]
+    if len(words) == 2 and words[0] == words[1]:
+        words = words[:1]
+    if not words:
+        return None
+    suffix = f" {noun} {part + 1} of {parts}" if parts > 1 else ""
+    text = words[0] if len(words) == 1 else f"{words[0]} ({words[1]})"
+    room = MAX_ZONE_NAME - len(suffix)
+    if len(text) > room:
+        text = text[:room - 3] + "..."
+    return text + suffix
+
+
+def _nameable(value: Any) -> bool:
+    return isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool))
+
+
+def _clean(value: Any) -> str:
+    text = " ".join(str(value).split())
+    return text if text.isprintable() else repr(text)[1:-1]
 
 
 def select(zones: list[AirspaceZone], at: datetime | None = None,

@@ -22,6 +22,10 @@ z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
 [x, y], ``radius``, ``floor`` default 0, ``ceiling`` default unlimited) and polygon prisms
 (``"shape": "prism"``, ``polygon`` [[x, y], ...]: simple, >= 3 vertices, either
 orientation, closed or not; ``floor``, ``ceiling`` as for cylinders).
+Any zone may carry a ``name`` (a non-empty, printable string of at most
+:data:`MAX_ZONE_NAME` characters); messages then show it after the zone's index,
+``nfz[3] "CHE-IRC-002 (Crane)"`` (:func:`zone_label`). Zones read from zone files are
+named by :mod:`uavplan.airspace`.
 ``clearance`` (m, default 0) is the 3D distance the path keeps from every solid.
 ``planner`` is optional; its keys are those of :class:`PlannerSettings`. When
 ``bounds.min[2] == bounds.max[2]`` the scenario is planar and planned in 2D at
@@ -35,6 +39,7 @@ allocate: see :data:`LIMITS` and :data:`PLANNER_LIMITS`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -51,6 +56,7 @@ ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.au
 
 MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
 MAX_LENGTH = 1e6  # m: NFZ radius and clearance
+MAX_ZONE_NAME = 200  # characters of a zone's name
 MAX_POLYGON_VERTICES = 2_000  # per prism (the simplicity test compares every edge pair)
 ALTITUDE_RANGE = (-500.0, 10_000.0)  # m AMSL: origin.alt (Dead Sea shore to 10 km)
 # Largest planner settings accepted. They bound memory (the swarm evaluates
@@ -104,11 +110,19 @@ class Scenario:
     source: str = "<scenario>"
     zones: Zones | None = None  # the exact solids (None: the spheres above)
     airspace_note: str = ""  # how many zones the zone files gave, and how many were kept
+    # zone i's name (None: unnamed), in the order of ``zones``; () when none is named
+    zone_names: tuple[str | None, ...] = ()
 
     def __post_init__(self) -> None:
         if self.zones is None:
             object.__setattr__(self, "zones", Zones.from_spheres(self.nfz_centers,
                                                                  self.nfz_radii))
+        names = tuple(self.zone_names)
+        if not names:
+            names = (None,) * self.nfz_count
+        if len(names) != self.nfz_count:
+            raise ValueError(f"{len(names)} zone names for {self.nfz_count} zones")
+        object.__setattr__(self, "zone_names", names)
 
     @property
     def planar(self) -> bool:
@@ -119,6 +133,10 @@ class Scenario:
     def nfz_count(self) -> int:
         return int(self.nfz_radii.shape[0])
 
+    def zone_label(self, i: int) -> str:
+        """``nfz[i]``, or ``nfz[i] "its name"`` for a named zone."""
+        return zone_label(i, self.zone_names)
+
     def to_dict(self) -> dict[str, Any]:
         """The scenario as the JSON-ready dict :func:`parse_scenario` accepts."""
         return {
@@ -127,7 +145,9 @@ class Scenario:
             "bounds": {"min": self.bounds_min.tolist(), "max": self.bounds_max.tolist()},
             "start": self.start.tolist(),
             "goal": self.goal.tolist(),
-            "nfz": self.zones.to_dicts(),
+            "nfz": [entry if name is None else {**entry, "name": name}
+                    for entry, name in zip(self.zones.to_dicts(), self.zone_names,
+                                           strict=True)],
             "clearance": self.clearance,
             "planner": {
                 f.name: getattr(self.planner, f.name)
@@ -213,6 +233,7 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
         nfz, note = _with_airspace(nfz, paths, Origin(lat, lon, alt), bmin, bmax,
                                    clearance, at, tuple(ignore))
     zones = parse_zones(v, nfz, "nfz")
+    names = zone_names(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
 
     points = {}
@@ -226,7 +247,8 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
             if gap[worst] < 0:
                 v.fail(
                     key,
-                    f"{_fmt(p)} is inside nfz[{worst}] ({_describe(zones, worst)}"
+                    f"{_fmt(p)} is inside {zone_label(worst, names)}"
+                    f" ({_describe(zones, worst)}"
                     f" + clearance {clearance:g} m)",
                 )
         points[key] = p
@@ -252,18 +274,20 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
         source=source,
         zones=zones,
         airspace_note=note,
+        zone_names=names,
     )
 
 
 def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, clearance,
                    at, ignore) -> tuple[list, str]:
-    """``nfz`` plus the zone files' zones that are active, not ignored and can reach the
-    bounds (or the ground below them) within the clearance + 1 m; and a summary line."""
+    """``nfz`` plus the zone files' zones (with their names) that are active, not ignored
+    and can reach the bounds (or the ground below them) within the clearance + 1 m; and a
+    summary line."""
     from .airspace import reaching, read_airspace, select
 
     read = [z for path in paths for z in read_airspace(path, origin)]
     active = select(read, at, ignore)
-    entries = [z.entry for z in active]
+    entries = [z.entry if z.name is None else {**z.entry, "name": z.name} for z in active]
     near = reaching(entries, bmin, bmax, clearance + 1.0)
     kept = [e for e, ok in zip(entries, near, strict=True) if ok]
     note = (f"airspace: {len(read)} zone(s) read from {len(paths)} file(s), {len(active)}"
@@ -272,10 +296,39 @@ def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, cle
 
 
 _SHAPE_KEYS = {
-    "sphere": (("center", "radius"), ("shape",)),
-    "cylinder": (("shape", "center", "radius"), ("floor", "ceiling")),
-    "prism": (("shape", "polygon"), ("floor", "ceiling")),
+    "sphere": (("center", "radius"), ("shape", "name")),
+    "cylinder": (("shape", "center", "radius"), ("floor", "ceiling", "name")),
+    "prism": (("shape", "polygon"), ("floor", "ceiling", "name")),
 }
+
+
+def zone_label(i: int, names: Sequence[str | None] = ()) -> str:
+    """How messages name zone ``i``: ``nfz[i]``, or ``nfz[i] "name"`` when ``names``
+    (one entry per zone, None: unnamed) gives it one."""
+    i = int(i)
+    name = names[i] if 0 <= i < len(names) else None
+    return f"nfz[{i}]" if name is None else f'nfz[{i}] "{name}"'
+
+
+def zone_names(v: FieldReader, entries: list, where: str) -> tuple[str | None, ...]:
+    """Each zone dict's optional ``name``, None where it has none: a non-empty printable
+    string of at most :data:`MAX_ZONE_NAME` characters, else a fault naming the field."""
+    names: list[str | None] = []
+    for i, zone in enumerate(entries):
+        name = zone.get("name") if isinstance(zone, dict) else None
+        if isinstance(zone, dict) and "name" in zone:
+            at = f"{where}[{i}].name"
+            if not isinstance(name, str):
+                v.fail(at, f"expected a string, got {kind(name)}")
+            if not name.strip():
+                v.fail(at, "must not be empty")
+            if len(name) > MAX_ZONE_NAME:
+                v.fail(at, f"{len(name):,} characters, more than the largest accepted,"
+                       f" {MAX_ZONE_NAME}")
+            if not name.isprintable():
+                v.fail(at, "holds a line break or another unprintable character")
+        names.append(name)
+    return tuple(names)
 
 
 def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
