@@ -71,12 +71,16 @@ def test_a_zone_only_the_file_defines_fails_the_flight(tmp_path):
     assert result.exit_code == 4, result.output
     note, error = result.stderr.splitlines()
     assert note.startswith("airspace: 1 zone(s) read from 1 file(s), 1 active")
-    # file zones are numbered after the scenario's own nfz[0], as plan and check number them
-    assert error.startswith(f"uavplan: error: flight log {log}: track enters nfz[1] at t=")
-    (line,) = [x for x in result.stdout.splitlines() if x.startswith("nfz[1]: ")]
+    # file zones are numbered after the scenario's own nfz[0], as plan and check number
+    # them, and named by their identifier and name
+    assert error.startswith(f"uavplan: error: flight log {log}: track enters"
+                            ' nfz[1] "T-MAST (Test mast)" at t=')
+    (line,) = [x for x in result.stdout.splitlines()
+               if x.startswith('nfz[1] "T-MAST (Test mast)": ')]
     depth = float(line.split("min clearance ")[1].split(" m")[0])
     assert depth == pytest.approx(-6.0, abs=0.01)  # through the 6 m circle's centre
-    assert "UNSAFE track enters nfz[1]" in result.stdout
+    assert 'UNSAFE track enters nfz[1] "T-MAST (Test mast)"' in result.stdout
+    assert [x for x in result.stdout.splitlines() if x.startswith("nfz[0]: ")]  # unnamed
 
 
 def test_zone_files_the_scenario_names_and_airspace_add_up(tmp_path):

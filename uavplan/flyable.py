@@ -99,7 +99,7 @@ def check_columns(scenario: Scenario, climb: bool = True, landing: bool = True) 
         if gap[zone] < need + _NUMERIC_SLACK:
             column = a if a[2] < b[2] else b
             raise BlockedColumnError(
-                f"{scenario.source}: nfz[{zone}] blocks {name} at"
+                f"{scenario.source}: {scenario.zone_label(zone)} blocks {name} at"
                 f" ({column[0]:.1f}, {column[1]:.1f}): the vertical from z = {min(a[2], b[2]):.1f}"
                 f" to {max(a[2], b[2]):.1f} m {_how_close(float(gap[zone]))},"
                 f" {scenario.clearance:g} m + {ROUNDING_MARGIN:g} m rounding margin needed;"

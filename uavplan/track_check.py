@@ -47,7 +47,7 @@ from .errors import InputError
 from .flightlog import Track
 from .geodesy import geodetic2local
 from .mission.safety import CLEARANCE_SLACK
-from .scenario import Scenario
+from .scenario import Scenario, zone_label
 from .zones import segment_squared_distances
 
 ALTITUDES = ("amsl", "relative")
@@ -120,6 +120,11 @@ class FlightReport:
     required: float  # the scenario's clearance, m
     deviation: Deviation | None = None
     notes: list[str] = field(default_factory=list)
+    zone_names: tuple[str | None, ...] = ()  # the scenario's, for messages (zone_label)
+
+    def zone_label(self, i: int) -> str:
+        """``nfz[i]``, or ``nfz[i] "name"`` for a named zone."""
+        return zone_label(i, self.zone_names)
 
     @property
     def times(self) -> tuple[float, float] | None:
@@ -151,10 +156,11 @@ class FlightReport:
             start = "is inside" if e.already_inside else "enters"
             end = ("is still inside at the end of the flight" if e.still_inside
                    else f"leaves at t={e.time_out:.1f} s")
-            found.append((e.time_in, f"track {start} nfz[{e.zone}] at t={e.time_in:.1f} s"
-                                     f" (clearance {e.clearance:.2f} m) and {end}"))
+            found.append((e.time_in, f"track {start} {self.zone_label(e.zone)}"
+                                     f" at t={e.time_in:.1f} s (clearance {e.clearance:.2f} m)"
+                                     f" and {end}"))
         for z in self.shortfalls:
-            found.append((z.time, f"track passes nfz[{z.zone}] at t={z.time:.1f} s"
+            found.append((z.time, f"track passes {self.zone_label(z.zone)} at t={z.time:.1f} s"
                                   f" (clearance {z.clearance:.2f} m, {self.required:g} m"
                                   " required)"))
         for x in self.excursions:
@@ -227,7 +233,7 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
         notes.append(f"the vehicle never rose more than {AIRBORNE_HEIGHT:g} m above its start"
                      f" (largest height {height:.2f} m): nothing was flown to check")
         return FlightReport(track, altitude, home, points, None, 0.0, [], [], [], 0.0,
-                            scenario.clearance, None, notes)
+                            scenario.clearance, None, notes, scenario.zone_names)
     p, t = points[window], track.time[window]
     if len(p) == 1:  # one airborne sample: a zero-length segment
         p, t = np.repeat(p, 2, axis=0), np.repeat(t, 2)
@@ -238,7 +244,8 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
         notes.append(bounds_note)
     deviation = None if route is None else _deviation(p, t, route)
     return FlightReport(track, altitude, home, points, window, length, zones, entries,
-                        excursions, outside, scenario.clearance, deviation, notes)
+                        excursions, outside, scenario.clearance, deviation, notes,
+                        scenario.zone_names)
 
 
 def _zones(p: np.ndarray, t: np.ndarray,

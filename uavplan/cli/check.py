@@ -62,7 +62,7 @@ def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0
     nearest = ""
     if len(report.leg_clearance) and report.leg_nearest.max() >= 0:
         k = int(report.leg_clearance.argmin())
-        nearest = f" (nfz[{report.leg_nearest[k]}], leg {route.leg_name(k)})"
+        nearest = f" ({report.zone_label(report.leg_nearest[k])}, leg {route.leg_name(k)})"
     clearance = (f"min clearance {report.min_clearance:.3f} m{nearest},"
                  f" {report.required:g} m required" if nearest else "no NFZ")
     if nearest and margin:

@@ -114,12 +114,13 @@ def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
     else:
         nearest = report.nearest
         clearance = ("no NFZ" if nearest is None else
-                     f"min clearance {nearest.clearance:.3f} m (nfz[{nearest.zone}] at"
-                     f" t={nearest.time:.1f} s), {report.required:g} m required")
+                     f"min clearance {nearest.clearance:.3f} m"
+                     f" ({report.zone_label(nearest.zone)} at t={nearest.time:.1f} s),"
+                     f" {report.required:g} m required")
         lines.append(f"judged t={times[0]:.1f}..{times[1]:.1f} s, {report.length:.2f} m"
                      f" flown; {clearance}")
         for zone in report.zones:
-            lines.append(f"nfz[{zone.zone}]: min clearance {zone.clearance:.3f} m at"
+            lines.append(f"{report.zone_label(zone.zone)}: min clearance {zone.clearance:.3f} m at"
                          f" t={zone.time:.1f} s, {_fmt(zone.position)}")
         if report.excursions:
             count = len(report.excursions)

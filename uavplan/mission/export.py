@@ -27,7 +27,7 @@ class MissionExport:
         """One line per caveat: unchecked RTL, fence zones left out, corner cutting."""
         lines = list(self.report.notes)
         if self.fence_skipped:
-            zones = ", ".join(f"nfz[{i}]" for i in self.fence_skipped)
+            zones = ", ".join(self.report.zone_label(i) for i in self.fence_skipped)
             lines.append(f"fence: not exported, as the mission flies over or under them and"
                          f" an exclusion circle forbids that: {zones}")
         waypoints = [i for i in self.mission.items if i.command == MAV_CMD_NAV_WAYPOINT]

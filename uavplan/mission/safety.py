@@ -28,7 +28,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from ..errors import InputError, UnsafeMissionError
 from ..geodesy import geodetic2local
-from ..scenario import Scenario
+from ..scenario import Scenario, zone_label
 from .item import (
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LAST,
@@ -129,6 +129,11 @@ class SafetyReport:
     violations: list[LegViolation]
     required: float  # the scenario's clearance, m
     notes: list[str] = field(default_factory=list)  # flown but not checked (the RTL return)
+    zone_names: tuple[str | None, ...] = ()  # the scenario's, for messages (zone_label)
+
+    def zone_label(self, i: int) -> str:
+        """``nfz[i]``, or ``nfz[i] "name"`` for a named zone."""
+        return zone_label(i, self.zone_names)
 
     @property
     def safe(self) -> bool:
@@ -224,8 +229,8 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
             found = float(gap[k, zone])
             violations.append(LegViolation(
                 leg=route.leg_name(k), nfz=int(zone), clearance=found,
-                message=f"leg {route.leg_name(k)}: clearance {found:.3f} m to nfz[{zone}],"
-                        f" {scenario.clearance:g} m required",
+                message=f"leg {route.leg_name(k)}: clearance {found:.3f} m to"
+                        f" {scenario.zone_label(zone)}, {scenario.clearance:g} m required",
             ))
     low, high = scenario.bounds_min - BOUNDS_SLACK, scenario.bounds_max + BOUNDS_SLACK
     for k in np.nonzero(route.airborne)[0]:
@@ -238,7 +243,8 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
                 ))
                 break
     notes = [] if route.return_seq is None else [_return_note(route, scenario)]
-    return SafetyReport(route, clearance, nearest, violations, scenario.clearance, notes)
+    return SafetyReport(route, clearance, nearest, violations, scenario.clearance, notes,
+                        scenario.zone_names)
 
 
 def ensure_safe(mission: Mission, scenario: Scenario) -> SafetyReport:
@@ -264,11 +270,11 @@ def _return_note(route: FlownRoute, scenario: Scenario) -> str:
         return note + "; its line home crosses no NFZ footprint"
     tops = scenario.zones.limits()[crossed, 1] + scenario.clearance
     if not np.all(np.isfinite(tops)):
-        zones = ", ".join(f"nfz[{i}]" for i in crossed)
+        zones = ", ".join(scenario.zone_label(i) for i in crossed)
         return note + (f"; its line home passes {zones}, one without a ceiling: use --end"
                        " land")
     top = float(np.max(tops) - route.points[0, 2])
-    zones = ", ".join(f"nfz[{i}]" for i in crossed)
+    zones = ", ".join(scenario.zone_label(i) for i in crossed)
     return note + f"; its line home passes over {zones}: return above {top:.1f} m or --end land"
 
 

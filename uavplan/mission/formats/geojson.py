@@ -8,7 +8,8 @@ A FeatureCollection of
 * one ``Polygon`` per NFZ: its true horizontal footprint — a sphere's widest
   section or a cylinder's circle (``CIRCLE_VERTICES`` vertices, counter-clockwise),
   a prism's polygon — with its ``shape``, bottom and top (a sphere's centre too) in
-  metres above the scenario origin's height (``top`` null: no ceiling).
+  metres above the scenario origin's height (``top`` null: no ceiling), and its
+  ``name`` when the zone has one.
 
 Positions are [longitude, latitude] in WGS84 degrees, rounded to 1e-7.
 Export only: there is no reader.
@@ -56,7 +57,9 @@ def dumps(mission: Mission, scenario: Scenario) -> str:
             flat[:, 2] = 0.5 * (limits[i, 0] + limits[i, 1])
         geo_outline = local2geodetic(flat, scenario.origin)
         coordinates = [_position(lat, lon) for lat, lon, _ in geo_outline]
-        extra: dict = {"radius_m": radius[i]} if i in radius else {}
+        extra: dict = {} if scenario.zone_names[i] is None else {"name": scenario.zone_names[i]}
+        if i in radius:
+            extra["radius_m"] = radius[i]
         if zones.kind[i] == "sphere":
             extra["center_m_above_origin"] = float(0.5 * (limits[i, 0] + limits[i, 1]))
         top = float(limits[i, 1])
