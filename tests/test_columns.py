@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import parse_scenario
-from uavplan.columns import Columns
+from uavplan.columns import EXACT_VERTICES, Columns
 from uavplan.cruise import CLIMB_SLOPE, cruise_levels, cruise_route
 from uavplan.planner import plan
 
@@ -28,7 +28,10 @@ def _polygon(rng, kind: str) -> np.ndarray:
         reach = rng.uniform(3, 30, len(angle))
         return np.column_stack([reach * np.cos(angle), reach * np.sin(angle)])
     length, width, turn = rng.uniform(50, 400), rng.uniform(2, 20), rng.uniform(0, np.pi)
-    corners = np.array([[0, 0], [length, 0], [length, width], [0, width]]) - [length / 2, 0]
+    x = np.linspace(0, length, 8)  # long sides of 7 edges each: more than EXACT_VERTICES
+    bulge = 0.1 * width * np.sin(np.pi * x / length)  # slightly convex: no collinear edges
+    corners = np.vstack([np.column_stack([x, -bulge]),
+                         np.column_stack([x[::-1], width + bulge[::-1]])]) - [length / 2, 0]
     rotation = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
     return corners @ rotation.T
 
@@ -61,7 +64,7 @@ def test_prism_covers_hold_every_point_of_their_polygon():
     columns = Columns.of(s.zones)
     assert columns.covered and len(columns.radii) > 30  # thin ones are sliced
     prisms = s.zones.prisms
-    for row in range(len(prisms.index)):
+    for row in np.flatnonzero(prisms.counts > EXACT_VERTICES):  # the others: exact
         polygon = shapely.Polygon(prisms.vertices[row, :prisms.counts[row]])
         low, high = np.array(polygon.bounds[:2]), np.array(polygon.bounds[2:])
         points = rng.uniform(low, high, (4000, 2))
@@ -71,7 +74,7 @@ def test_prism_covers_hold_every_point_of_their_polygon():
         gap = np.hypot(*(points[:, None] - columns.centers[mine][None]).transpose(2, 0, 1))
         assert np.all((gap <= columns.radii[mine]).any(axis=1))
         # a thin rectangle's slices waste little: circles' area <= 3x the polygon's
-        if prisms.counts[row] == 4:
+        if prisms.counts[row] == 16:
             assert math.pi * (columns.radii[mine] ** 2).sum() <= 3.0 * polygon.area
 
 
@@ -81,9 +84,11 @@ def test_a_point_outside_its_bands_discs_clears_every_zone(seed, clearance, low,
     rng = np.random.default_rng(seed)
     s = _zones(rng)
     columns = Columns.of(s.zones)
-    centers, radii = columns.discs(clearance, low, low + thick)
+    centers, radii, polygons = columns.discs(clearance, low, low + thick)
     xy = rng.uniform(-300, 300, (3000, 2))
     outside = np.all(np.hypot(*(xy[:, None] - centers[None]).transpose(2, 0, 1)) >= radii, axis=1)
+    if polygons is not None:
+        outside &= ~polygons.near(xy)
     p = np.column_stack([xy, rng.uniform(low, low + thick, len(xy))])[outside]
     assert len(p) > 100
     assert s.zones.clearance(p, p).min() >= clearance - 1e-9
@@ -99,7 +104,7 @@ def test_discs_are_tight_for_cylinders_and_spheres():
                                ((21, 25), 10 + math.sqrt(3), math.sqrt(39)),
                                ((30, 30), 0.0, 8.0), ((33, 35), 0.0, math.sqrt(55)),
                                ((0, 50), 12.0, 8.0)):
-        centers, radii = columns.discs(2.0, *band)
+        centers, radii, _ = columns.discs(2.0, *band)
         found = dict(zip(map(tuple, centers.round(9)), radii, strict=True))
         assert found.get((50.0, 50.0), 0.0) == pytest.approx(cyl_r)
         assert found.get((20.0, 70.0), 0.0) == pytest.approx(sph_r)
@@ -162,3 +167,30 @@ def test_planar_cylinders_route_is_shorter_than_the_swarms():
     swarm = min((plan(s, algorithm="npso", seed=k) for k in (1, 2, 3)),
                 key=lambda r: r.length if r.feasible else math.inf)
     assert result.feasible and result.length <= swarm.length
+
+
+def _square(x0: float, y0: float, w: float, h: float) -> list:
+    return [[x0, y0], [x0 + w, y0], [x0 + w, y0 + h], [x0, y0 + h]]
+
+
+@pytest.mark.parametrize("planar", [True, False])
+def test_a_row_of_buildings_is_threaded_through_a_street_exactly(planar):
+    # 16 m x 20 m blocks, 4 m streets, 1 m clearance: a covering circle would close them
+    nfz = [{"shape": "prism", "polygon": _square(x, 40, 16, 20)} for x in range(-2, 100, 20)]
+    bounds = ({"min": [0, 0, 10], "max": [100, 100, 10]} if planar
+              else {"min": [0, 0, 0], "max": [100, 100, 40]})
+    s = parse_scenario(scene(bounds=bounds, start=[50, 5, 10], goal=[50, 95, 10], nfz=nfz))
+    result = plan(s)
+    assert result.feasible and result.curve == "route"
+    # through the street x in (54, 58), 1.02 m off the corners (54, 40) and (54, 60)
+    leg = math.hypot(35.0, 4.0 + 1.02)  # from x = 50 to 1.02 m right of x = 54
+    assert leg * 2 + 20 - 0.1 < result.length < leg * 2 + 20 + 0.05
+    assert s.zones.polyline_clearance(result.path) >= s.clearance + 0.02
+
+
+def test_a_planar_wall_of_buildings_is_said_to_leave_no_path():
+    nfz = [{"shape": "prism", "polygon": _square(x, 40, 19, 20)} for x in range(-2, 100, 20)]
+    s = parse_scenario(scene(bounds={"min": [0, 0, 10], "max": [100, 100, 10]},
+                             start=[50, 5, 10], goal=[50, 95, 10], nfz=nfz))
+    result = plan(s)
+    assert not result.feasible and "no feasible path exists" in result.reason

@@ -16,7 +16,12 @@ from uavplan.cruise import cruise_route
 from uavplan.planner import plan
 from uavplan.taut import tighten
 
-QUAD = [[40, 30], [65, 35], [60, 70], [35, 60]]
+CORNERS = np.array([[40, 30], [65, 35], [60, 70], [35, 60]], float)
+# the quadrilateral with 3 more vertices on each edge, pushed 0.2 m out: 16 vertices, so
+# the route search covers it by a circle (uavplan.columns.EXACT_VERTICES)
+QUAD = [list(p + 0.2 * np.array([q[1] - p[1], p[0] - q[0]]) / np.hypot(*(q - p)) * (k > 0)
+             + k / 4 * (q - p))
+        for p, q in zip(CORNERS, np.roll(CORNERS, -1, axis=0), strict=True) for k in range(4)]
 
 
 def _length(p: np.ndarray) -> float:

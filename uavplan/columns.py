@@ -11,7 +11,10 @@ disc for the band:
   ``hypot(plan-view distance - r, height gap)``.
 * a **sphere** (centre z, radius R) as the disc ``sqrt((R + c)^2 - dz^2)`` about its
   centre, ``dz`` the gap between the band and the centre's height (exact).
-* a **prism** is covered by columns (conservative): its polygon by the smallest
+* a **prism** of at most :data:`EXACT_VERTICES` vertices by its own polygon, kept
+  ``r + sqrt(c^2 - dz^2)`` from (r = 0) — exact — with a column of radius 0 at each
+  vertex, where a shortest track bends around it (:class:`uavplan.exact.Polygons`);
+* a larger **prism** is covered by columns (conservative): its polygon by the smallest
   enclosing circle, or, when the polygon is elongated, by the smallest enclosing
   circles of :data:`MAX_SLICES` or fewer equal slices across its long axis (GEOS via
   shapely: the oriented envelope, the slices and the circles). Each circle's radius is
@@ -27,13 +30,15 @@ from dataclasses import dataclass
 import numpy as np
 
 MAX_SLICES = 32  # most columns covering one prism
+EXACT_VERTICES = 12  # prisms with at most this many vertices are searched by their own
 ROUND = 0.5  # polygon area / enclosing-circle area at or above which one circle covers it
 
 
 @dataclass(frozen=True)
 class Columns:
     """Every zone as spheres and vertical columns (local ENU m): ``owner`` maps each
-    sphere and column back to its zone's index in the scenario."""
+    sphere and column back to its zone's index in the scenario; ``polygon`` maps a
+    column that is a vertex of an exactly searched prism to its polygon (else -1)."""
 
     sphere_centers: np.ndarray  # (s, 3)
     sphere_radii: np.ndarray  # (s,)
@@ -43,28 +48,47 @@ class Columns:
     floors: np.ndarray  # (k,)
     ceilings: np.ndarray  # (k,), may be inf
     owner: np.ndarray  # (k,)
+    polygon: np.ndarray  # (k,) index into ``rings``, or -1
+    rings: tuple  # (V, 2) polygons of the prisms searched exactly
     covered: bool  # some prism is covered by circles (conservative, not exact)
 
     @classmethod
     def of(cls, zones) -> Columns:
-        """The columns of a :class:`~uavplan.zones.Zones`."""
+        """The columns of a :class:`~uavplan.zones.Zones`: prisms of at most
+        :data:`EXACT_VERTICES` vertices by their vertices (columns of radius 0) and
+        polygons, larger ones by covering circles."""
         s, cyl, prisms = zones.spheres, zones.cylinders, zones.prisms
-        centers, radii, pick = _cover(prisms)
+        exact = prisms.counts <= EXACT_VERTICES
+        rows = np.flatnonzero(exact)
+        rings = tuple(prisms.vertices[r, :prisms.counts[r]] for r in rows)
+        vertex_row = np.repeat(rows, prisms.counts[rows])
+        centers, radii, pick = _cover(prisms.take(~exact))
+        pick = np.flatnonzero(~exact)[pick]
+        which = np.concatenate([pick, vertex_row]).astype(np.intp)
         return cls(
             sphere_centers=s.centers, sphere_radii=s.radii, sphere_owner=s.index,
-            centers=np.vstack([cyl.centers, centers]),
-            radii=np.concatenate([cyl.radii, radii]),
-            floors=np.concatenate([cyl.floors, prisms.floors[pick]]),
-            ceilings=np.concatenate([cyl.ceilings, prisms.ceilings[pick]]),
-            owner=np.concatenate([cyl.index, prisms.index[pick]]).astype(np.intp),
-            covered=bool(len(prisms.index)),
+            centers=np.vstack([cyl.centers, centers, *rings]) if rings else
+            np.vstack([cyl.centers, centers]),
+            radii=np.concatenate([cyl.radii, radii, np.zeros(len(vertex_row))]),
+            floors=np.concatenate([cyl.floors, prisms.floors[which]]),
+            ceilings=np.concatenate([cyl.ceilings, prisms.ceilings[which]]),
+            owner=np.concatenate([cyl.index, prisms.index[which]]).astype(np.intp),
+            polygon=np.concatenate([np.full(len(cyl.radii) + len(pick), -1),
+                                    np.repeat(np.arange(len(rows)), prisms.counts[rows])]
+                                   ).astype(np.intp),
+            rings=rings,
+            covered=bool((~exact).any()),
         )
 
-    def discs(self, clearance: float, low, high) -> tuple[np.ndarray, np.ndarray]:
-        """Plan-view discs, centres (n, 2) and radii (n,) in m, that a track flown at
-        altitudes in ``[low, high]`` must keep out of to clear every sphere and column by
-        ``clearance`` m. ``low`` and ``high`` are scalars or one value per sphere then
-        per column (``len(sphere_radii) + len(radii)``)."""
+    def discs(self, clearance: float, low, high):
+        """What a track flown at altitudes in ``[low, high]`` must keep out of to clear
+        every zone by ``clearance`` m (> 0 for exactly searched prisms): plan-view discs,
+        centres (n, 2) and radii (n,) in m, and the prisms' polygons with the distance
+        to keep from each (:class:`uavplan.exact.Polygons`, None without any). ``low``
+        and ``high`` are scalars or one value per sphere then per column (the order of
+        :meth:`gaps`)."""
+        from .exact import Polygons
+
         count = len(self.sphere_radii) + len(self.radii)
         low = np.broadcast_to(np.asarray(low, float), (count,))
         high = np.broadcast_to(np.asarray(high, float), (count,))
@@ -77,15 +101,30 @@ class Columns:
         below, above = low[s:] - self.ceilings, self.floors - high[s:]
         dz = np.maximum(np.maximum(below, above), 0.0)
         column = (dz < clearance) | ((below <= 0.0) & (above <= 0.0))  # near, or overlapping
-        column_r = self.radii[column] + np.sqrt(clearance**2 - dz[column] ** 2)
+        column_r = self.radii + np.sqrt(np.maximum(clearance**2 - dz**2, 0.0))
+        first = np.unique(self.polygon[self.polygon >= 0], return_index=True)[1] \
+            + int((self.polygon < 0).sum())  # each polygon's first vertex column
+        active = column[first]
+        polygons = (Polygons([self.rings[i] for i in np.flatnonzero(active)],
+                             column_r[first][active]) if active.any() else None)
         return (np.vstack([self.sphere_centers[sphere, :2], self.centers[column]]),
-                np.concatenate([sphere_r, column_r]))
+                np.concatenate([sphere_r, column_r[column]]), polygons)
 
-    def reach(self, clearance: float) -> tuple[np.ndarray, np.ndarray]:
-        """Plan-view centres (n, 2) and the widest disc radii (n,), m, of every sphere
-        then column inflated by ``clearance`` (the order :meth:`discs` takes bands in)."""
-        return (np.vstack([self.sphere_centers[:, :2], self.centers]),
-                np.concatenate([self.sphere_radii, self.radii]) + clearance)
+    def gaps(self, point: np.ndarray) -> np.ndarray:
+        """Plan-view distance (m) from ``point`` (x, y) to every sphere's widest disc
+        then every column's footprint (a prism vertex's: its polygon, 0 inside)."""
+        import shapely
+
+        centers = np.vstack([self.sphere_centers[:, :2], self.centers])
+        radii = np.concatenate([self.sphere_radii, self.radii])
+        gap = np.maximum(np.linalg.norm(centers - point[:2], axis=1) - radii, 0.0)
+        if self.rings:
+            polygon = shapely.distance(shapely.Point(point[:2]),
+                                       shapely.polygons([shapely.linearrings(r)
+                                                         for r in self.rings]))
+            mine = self.polygon >= 0
+            gap[len(self.sphere_radii):][mine] = polygon[self.polygon[mine]]
+        return gap
 
 
 def _cover(prisms) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

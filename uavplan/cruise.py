@@ -11,11 +11,12 @@ A profile gives the altitude as a function of the distance ``s`` flown in plan v
   or :data:`STEEP_SLOPE` to top zones close to start or goal).
 
 A track point ``p`` has ``s >= |p - start|`` and ``L - s >= |p - goal|`` (plan view), so
-over a zone's widest disc the profile is never lower than ``min(h, z_start + k (d_start
-- R), z_goal + k (d_goal - R))`` (``d``: plan-view distances to its centre, ``R``: the
-disc's radius) nor higher than ``h``: the zone is seen as the disc for that band of
-altitudes (:meth:`uavplan.columns.Columns.discs`), exact for spheres and cylinders,
-conservative for prisms. Any plan-view track that keeps out of those discs, lifted
+within ``c`` of a zone's widest footprint the profile is never lower than ``min(h,
+z_start + k (d_start - c), z_goal + k (d_goal - c))`` (``d``: plan-view distances to
+that footprint, :meth:`uavplan.columns.Columns.gaps`) nor higher than ``h``: the zone
+is seen as the disc (or polygon) for that band of altitudes
+(:meth:`uavplan.columns.Columns.discs`), exact for spheres, cylinders and small
+prisms, conservative for large prisms. Any plan-view track that keeps out of those discs, lifted
 onto the profile, keeps the clearance; its 3D length grows with its plan-view length,
 so the shortest track (:func:`uavplan.exact.corridor_route`) gives the profile's
 shortest route. Each leg of the lifted polyline is straight in 3D because a vertex is
@@ -57,11 +58,12 @@ def cruise_route(scenario, columns, clearance: float, cruise: float | None = Non
     ``max_discs`` and ``max_misses``)."""
     start, goal = scenario.start.astype(float), scenario.goal.astype(float)
     low, high = _band(start, goal, columns, clearance, cruise, slope)
-    centers, radii = columns.discs(clearance, low, high)
+    centers, radii, polygons = columns.discs(clearance, low, high)
     bmin, bmax = scenario.bounds_min, scenario.bounds_max
     walls = [[1.0, 0.0, bmax[0]], [-1.0, 0.0, -bmin[0]], [0.0, 1.0, bmax[1]],
              [0.0, -1.0, -bmin[1]]]
-    found = corridor_route(start[:2], goal[:2], centers, radii, walls, max_discs, max_misses)
+    found = corridor_route(start[:2], goal[:2], centers, radii, walls, max_discs, max_misses,
+                           polygons)
     if found.route is None:
         return CruiseRoute(None, math.inf, cruise, found.proven, found.discs)
     track = found.route.polyline(max_bulge=max_bulge)
@@ -91,9 +93,8 @@ def _band(start, goal, columns, clearance: float, cruise: float | None, slope: f
     """Lowest and highest altitude (m) the profile can have over each zone's disc."""
     if cruise is None:
         return min(start[2], goal[2]), max(start[2], goal[2])
-    centers, reach = columns.reach(clearance)
-    from_start = np.maximum(np.linalg.norm(centers - start[:2], axis=1) - reach, 0.0)
-    from_goal = np.maximum(np.linalg.norm(centers - goal[:2], axis=1) - reach, 0.0)
+    from_start = np.maximum(columns.gaps(start) - clearance, 0.0)
+    from_goal = np.maximum(columns.gaps(goal) - clearance, 0.0)
     low = np.minimum(cruise, np.minimum(start[2] + slope * from_start,
                                         goal[2] + slope * from_goal))
     return low, cruise

@@ -63,11 +63,14 @@ class Route2D:
         return pts[keep]
 
 
-def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
+def shortest_route(start, goal, centers, radii, walls=None,
+                   polygons: Polygons | None = None) -> Route2D | None:
     """Shortest path (2D) from ``start`` to ``goal`` outside the open discs (``centers``
     (n, 2), ``radii`` (n,)) and inside the half-planes ``walls`` (w, 3) rows (a, b, c):
     a x + b y <= c; None when no path exists. Start and goal must be outside every
-    disc and inside the walls."""
+    disc and inside the walls. ``polygons`` are obstacles too (a path keeps each one's
+    reach from it); the discs must then include a disc of that reach about each of
+    their vertices, where a shortest path bends around them."""
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
     centers = np.asarray(centers, float).reshape(-1, 2)
@@ -140,6 +143,8 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
         valid &= np.all(xy @ walls[:, :2].T <= walls[:, 2] + TOL, axis=1)
     if n:
         valid &= ~_inside_other(xy, node_circle, centers, radii)
+    if polygons is not None:
+        valid &= ~polygons.near(xy)
     valid[:2] = True
 
     # --- segment edges --------------------------------------------------------------
@@ -151,11 +156,19 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
     if n and len(sa):
         blocked = _blocked(xy[sa], xy[sb], own, centers, radii)
         sa, sb = sa[~blocked], sb[~blocked]
+    if polygons is not None and len(sa):
+        blocked = polygons.blocks(xy[sa], xy[sb])
+        sa, sb = sa[~blocked], sb[~blocked]
     seg_len = np.linalg.norm(xy[sb] - xy[sa], axis=1)
 
     # --- arc edges: adjacent valid tangent points on each circle -----------------
     arc_a, arc_b, arc_circle, arc_angle, arc_sweep = _arcs(node_circle, node_angle, valid,
                                                            centers, radii, walls)
+    if polygons is not None and len(arc_a):
+        free = ~polygons.arcs_block(centers[arc_circle], radii[arc_circle], arc_angle,
+                                    arc_sweep)
+        arc_a, arc_b, arc_circle, arc_angle, arc_sweep = (
+            arc_a[free], arc_b[free], arc_circle[free], arc_angle[free], arc_sweep[free])
     arc_len = radii[arc_circle] * arc_sweep
     # graph
     from scipy.sparse import coo_matrix
@@ -198,6 +211,78 @@ def shortest_route(start, goal, centers, radii, walls=None) -> Route2D | None:
     return Route2D(float(dist[1]), pieces, arcs)
 
 
+class Polygons:
+    """Polygon obstacles in a plane (GEOS via shapely): ``rings`` (V_i, 2) each, simple,
+    either orientation; a path keeps ``reach[i]`` m from polygon i (with 0, out of its
+    interior)."""
+
+    ARC_STEP = 0.1  # rad between the points an arc is tested at
+
+    def __init__(self, rings, reach):
+        import shapely
+
+        self.rings = [np.asarray(r, float) for r in rings]
+        self.reach = np.asarray(reach, float).reshape(-1)
+        self.geoms = np.array([shapely.Polygon(r) for r in self.rings], dtype=object)
+        self._tree = shapely.STRtree(self.geoms)
+
+    def __len__(self) -> int:
+        return len(self.rings)
+
+    def _near(self, geoms) -> np.ndarray:
+        import shapely
+
+        out = np.zeros(len(geoms), bool)
+        if not len(self) or not len(geoms):
+            return out
+        row, poly = self._tree.query(geoms, predicate="dwithin", distance=float(self.reach.max()))
+        close = shapely.distance(geoms[row], self.geoms[poly]) < self.reach[poly] - TOL
+        bare = self.reach[poly] <= TOL  # no reach: only the interior is out of bounds
+        close[bare] = (shapely.intersects(geoms[row[bare]], self.geoms[poly[bare]])
+                       & ~shapely.touches(geoms[row[bare]], self.geoms[poly[bare]]))
+        out[row[close]] = True
+        return out
+
+    def near(self, points: np.ndarray) -> np.ndarray:
+        """Whether each point (N, 2) is closer to a polygon than its reach."""
+        import shapely
+
+        return self._near(shapely.points(points))
+
+    def blocks(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether each segment a->b (E, 2) comes closer to a polygon than its reach."""
+        import shapely
+
+        return self._near(shapely.linestrings(np.stack([a, b], axis=1)))
+
+    def arcs_block(self, centers, radii, angles, sweeps) -> np.ndarray:
+        """Whether each arc (centre, radius, start angle, signed sweep) comes closer to a
+        polygon than its reach, tested at points at most :data:`ARC_STEP` rad apart
+        (a route through an arc this misses fails the planner's exact check)."""
+        count = np.maximum(np.ceil(np.abs(sweeps) / self.ARC_STEP), 1).astype(int) + 1
+        arc = np.repeat(np.arange(len(angles)), count)
+        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        theta = angles[arc] + sweeps[arc] * k / (count[arc] - 1)
+        points = centers[arc] + radii[arc, None] * np.column_stack([np.cos(theta),
+                                                                    np.sin(theta)])
+        return np.bincount(arc[self.near(points)], minlength=len(angles)) > 0
+
+    def near_box(self, origin, axis, normal, low: float, high: float,
+                 width: float) -> Polygons | None:
+        """The polygons that come within their reach of the rectangle ``low <= (p -
+        origin) . axis <= high``, ``|(p - origin) . normal| <= width``; None if none."""
+        keep = []
+        for i, ring in enumerate(self.rings):
+            along, across = (ring - origin) @ axis, (ring - origin) @ normal
+            grow = self.reach[i]
+            if (along.max() >= low - grow and along.min() <= high + grow
+                    and across.max() >= -width - grow and across.min() <= width + grow):
+                keep.append(i)
+        if not keep:
+            return None
+        return Polygons([self.rings[i] for i in keep], self.reach[keep])
+
+
 @dataclass(frozen=True)
 class CorridorRoute:
     """:func:`corridor_route`'s answer: the route (None: none found) and whether it is
@@ -209,7 +294,8 @@ class CorridorRoute:
 
 
 def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = math.inf,
-                   max_misses: float = math.inf) -> CorridorRoute:
+                   max_misses: float = math.inf,
+                   polygons: Polygons | None = None) -> CorridorRoute:
     """:func:`shortest_route` searched in a rectangle about the start-goal segment that
     widens until it proves the route: every path as short lies in the ellipse with foci
     start and goal and that length as major axis, so once the ellipse is inside the
@@ -249,7 +335,9 @@ def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = m
                           [*axis, span + width + axis @ start], [*-axis, width - axis @ start]])
         whole = width >= every
         route = shortest_route(start, goal, centers[keep], radii[keep],
-                               walls if whole else np.vstack([walls, sides]))
+                               walls if whole else np.vstack([walls, sides]),
+                               None if polygons is None else polygons.near_box(
+                                   start, axis, normal, -width, span + width, width))
         count = int(keep.sum())
         if route is None:
             if whole:
