@@ -1,8 +1,8 @@
 """The default planner (``-a auto``): exact global routes, then a final check.
 
 1. **Global routes.** Every zone is seen as a sphere or a vertical column
-   (:class:`uavplan.columns.Columns`: cylinders as they are, prisms covered by
-   columns). *Profile routes* (:mod:`uavplan.cruise`): for the straight altitude
+   (:class:`uavplan.columns.Columns`: cylinders as they are, small prisms by their own
+   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.cruise`): for the straight altitude
    profile from start to goal and for cruise altitudes between the higher end and the
    top of the bounds (:func:`~uavplan.cruise.cruise_levels`), the exact shortest
    plan-view track among the discs the zones show to the altitudes flown there, lifted
@@ -24,9 +24,10 @@
    exporter's rounding margin, exact segment distances, and stay in the bounds. The
    shortest that passes wins.
 
-A planar scenario whose zones are spheres and cylinders has no path at all when the
-proven search finds none (the discs are exact there): the result then says so in
-``reason``. With prisms (covered, so conservative) n-PSO restarts try next.
+A planar scenario whose zones are spheres, cylinders and small prisms has no path at
+all when the proven search finds none (the obstacles are exact there): the result then
+says so in ``reason``. With large prisms (covered, so conservative) n-PSO restarts try
+next.
 """
 
 from __future__ import annotations
