@@ -1,25 +1,29 @@
-"""The default planner (``-a auto``): exact global routes, then a final check.
+"""The default planner (``-a auto``): exact global routes, pulled taut, then checked.
 
 1. **Global routes.** Every zone is seen as a sphere or a vertical column
    (:class:`uavplan.columns.Columns`: cylinders as they are, small prisms by their own
-   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.cruise`): for the straight altitude
-   profile from start to goal and for cruise altitudes between the higher end and the
-   top of the bounds (:func:`~uavplan.cruise.cruise_levels`), the exact shortest
-   plan-view track among the discs the zones show to the altitudes flown there, lifted
-   onto the profile. *Plane routes* (3D scenarios with spheres): the same exact
-   solver in :data:`TILTS` planes through start and goal (turned about the start-goal
-   line) plus a golden-section refine of the best tilt; every sphere cuts a plane in a
-   disc and the bounds in a convex polygon (cylinders and prisms are seen there by
-   their bounding spheres). A planar scenario is the straight profile of a flat box.
-   Every search runs in a corridor about the start-goal line that widens until the
-   route is proven shortest or it would hold :data:`MAX_DISCS` discs
-   (:func:`uavplan.exact.corridor_route`), so thousands of zones cost little.
-2. **Fallbacks.** When no route passes, a 26-connected lattice over the bounds
+   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.cruise`):
+   for the straight altitude profile from start to goal and for cruise altitudes
+   between the higher end and the top of the bounds
+   (:func:`~uavplan.cruise.cruise_levels`), the exact shortest plan-view track among
+   the discs the zones show to the altitudes flown there, lifted onto the profile.
+   *Plane routes* (3D scenarios with spheres): the same exact solver in :data:`TILTS`
+   planes through start and goal (turned about the start-goal line) plus a
+   golden-section refine of the best tilt; every sphere cuts a plane in a disc and the
+   bounds in a convex polygon (cylinders and prisms are seen there by their bounding
+   spheres). A planar scenario is the straight profile of a flat box. Every search runs
+   in a corridor about the start-goal line that widens until the route is proven
+   shortest or it would hold :data:`MAX_DISCS` discs
+   (:func:`uavplan.exact.corridor_route`), so thousands of zones cost little; planes
+   and profiles stop after :data:`ROUTE_BUDGET` s.
+2. **Taut.** The shortest route that passes the check is pulled taut against the exact
+   solids (:func:`uavplan.taut.tighten`, :data:`TAUT_BUDGET` s).
+3. **Fallbacks.** When no route passes, a 26-connected lattice over the bounds
    (:mod:`uavplan.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
    the paper's n-PSO is restarted with fresh seeds until a feasible path appears or
    :data:`FALLBACK_BUDGET` seconds pass (each restart is refused like ``-a npso`` when
    its work is too large); the lattice says why there is no path when it can.
-3. **Check.** Every candidate is judged like every other plan (the scenario's exact
+4. **Check.** Every candidate is judged like every other plan (the scenario's exact
    :class:`~uavplan.zones.Zones`): its polyline must clear every zone by clearance + the
    exporter's rounding margin, exact segment distances, and stay in the bounds. The
    shortest that passes wins.
