@@ -156,37 +156,76 @@ def _cross2(o, a, b) -> np.ndarray:
         b[..., 0] - o[..., 0])
 
 
-def _inside_polygon(p, v, w) -> np.ndarray:
-    """Whether 2D points ``p`` (P, 2) are inside polygons of edges v->w (P, V, 2): crossing
-    number (a point on an edge may go either way; callers add the edge distance)."""
-    px, py = p[:, None, 0], p[:, None, 1]
-    vy, wy = v[..., 1], w[..., 1]
-    cond = (vy > py) != (wy > py)
-    dy = np.where(cond, wy - vy, 1.0)
-    x = v[..., 0] + (py - vy) * (w[..., 0] - v[..., 0]) / dy
+def _segment_polygon_2d(a, b, v, w) -> np.ndarray:
+    """Plan-view distance (P,), m, from segments a->b (P, 2) to polygon regions v->w (P, V, 2):
+    0 when the segment meets the region (an end inside, or it crosses an edge).
+
+    The edges must form a closed ring, each ending where the next one starts (``w[:, j]``
+    is ``v[:, j + 1]``, the last ``v[:, 0]``; zero-length padding edges at ``v[:, 0]``
+    included), as :meth:`Prisms._edges` gives them: every edge end is then an edge start,
+    so the vertices' distances to the segment are taken once, and the segment's side of
+    edge end j is its side of edge start j + 1. The terms the crossing tests, the edge
+    distances and the inside test share are formed once; minima are taken of squares
+    (the square root is monotonic, so this changes no digit).
+    """
+    ex, ey = w[..., 0] - v[..., 0], w[..., 1] - v[..., 1]  # (P, V) edge vectors
+    sx, sy = (b[:, 0] - a[:, 0])[:, None], (b[:, 1] - a[:, 1])[:, None]  # segment vectors
+    edge_square = ex * ex + ey * ey
+    edge_square = np.where(edge_square > 0.0, edge_square, np.inf)  # a point: t = 0
+    ss = sx * sx + sy * sy
+    ss = np.where(ss > 0.0, ss, np.inf)
+    # The segment's ends relative to each edge start: the crossing and inside tests and
+    # the end-to-edge distances all use them.
+    ax, ay = a[:, 0, None] - v[..., 0], a[:, 1, None] - v[..., 1]
+    bx, by = b[:, 0, None] - v[..., 0], b[:, 1, None] - v[..., 1]
+    side = sx * ay - sy * ax  # minus the segment's side of edge start j (o1 negated)
+    crosses = (side * np.roll(side, -1, axis=1) < 0) & ((ex * ay - ey * ax) * (ex * by - ey * bx)
+                                                        < 0)
+    crosses = crosses.any(axis=1)
+    # The nearest of the ends to the edges, and of the edge starts (the vertices) to the
+    # segment: squared distances, as :func:`point_segment_distance` forms them.
+    near = _clamped_square(ax, ay, ex, ey, edge_square)
+    np.minimum(near, _clamped_square(bx, by, ex, ey, edge_square), out=near)
+    np.minimum(near, _clamped_square(-ax, -ay, sx, sy, ss), out=near)
+    inside = _inside_from(a[:, 0, None], ax, ay, v, ex, ey)
+    return np.where(crosses | inside, 0.0, np.sqrt(near.min(axis=1)))
+
+
+def _clamped_square(px, py, dx, dy, dd) -> np.ndarray:
+    """Squared distance from offsets (px, py) to segments (0, 0)->(dx, dy) whose squared
+    lengths are ``dd`` (inf for points), as :func:`point_segment_distance` forms it."""
+    t = (px * dx + py * dy) / dd
+    np.clip(t, 0.0, 1.0, out=t)
+    px = px - t * dx
+    py = py - t * dy
+    px *= px
+    py *= py
+    px += py
+    return px
+
+
+def _inside_from(px, ax, ay, v, ex, ey) -> np.ndarray:
+    """Whether points at x ``px`` (P, 1) are inside polygons, by the crossing number of a
+    ray towards +x (a point on an edge may go either way; callers add the edge distance),
+    given their offsets ax, ay (P, V) from the starts ``v`` of a ring of edges (see
+    :func:`_segment_polygon_2d`) of vectors ex, ey (P, V). Edge j's end is below the point
+    when edge j + 1's start is."""
+    below = ay < 0.0  # the point is below edge start j: exactly v_y > p_y
+    cond = below != np.roll(below, -1, axis=1)
+    x = v[..., 0] + ay * ex / np.where(cond, ey, 1.0)
     return (np.count_nonzero(cond & (px < x), axis=1) % 2) == 1
 
 
-def _polygon_edge_distance(p, v, w) -> np.ndarray:
-    """Distance (P,) from 2D points ``p`` (P, 2) to the boundary of polygons v->w (P, V, 2)."""
-    return point_segment_distance(p[:, None, :], v, w).min(axis=1)
-
-
-def _segment_polygon_2d(a, b, v, w) -> np.ndarray:
-    """Plan-view distance (P,) from segments a->b (P, 2) to polygon regions v->w (P, V, 2):
-    0 when the segment meets the region (an end inside, or it crosses an edge)."""
-    o1 = _cross2(a[:, None], b[:, None], v)
-    o2 = _cross2(a[:, None], b[:, None], w)
-    o3 = _cross2(v, w, a[:, None])
-    o4 = _cross2(v, w, b[:, None])
-    crosses = np.any((o1 * o2 < 0) & (o3 * o4 < 0), axis=1)
-    near = np.minimum(
-        np.minimum(point_segment_distance(a[:, None], v, w),
-                   point_segment_distance(b[:, None], v, w)),
-        np.minimum(point_segment_distance(v, a[:, None], b[:, None]),
-                   point_segment_distance(w, a[:, None], b[:, None]))).min(axis=1)
-    inside = _inside_polygon(a, v, w)
-    return np.where(crosses | inside, 0.0, near)
+def _point_ring(p, v, w) -> tuple[np.ndarray, np.ndarray]:
+    """Whether 2D points ``p`` (P, 2) are inside rings of edges v->w (P, V, 2) (see
+    :func:`_segment_polygon_2d`; :func:`_inside_from`), and their distances (P,), m, to
+    the edges."""
+    ex, ey = w[..., 0] - v[..., 0], w[..., 1] - v[..., 1]
+    dd = ex * ex + ey * ey
+    ax, ay = p[:, 0, None] - v[..., 0], p[:, 1, None] - v[..., 1]
+    inside = _inside_from(p[:, 0, None], ax, ay, v, ex, ey)
+    near = _clamped_square(ax, ay, ex, ey, np.where(dd > 0.0, dd, np.inf))
+    return inside, np.sqrt(near.min(axis=1))
 
 
 def _height_gap(z, floor, ceiling) -> np.ndarray:
@@ -471,35 +510,58 @@ class Prisms:
         """(k, 2) a point per prism that local computations are relative to (rounding)."""
         return 0.5 * (self.vertices.min(axis=1) + self.vertices.max(axis=1))
 
+    @cached_property
+    def _local(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k, V, 2) edge starts and ends (m) relative to each prism's centroid."""
+        cen = self._centroids[:, None]
+        return self._padded - cen, self._next - cen
+
+    @cached_property
+    def _hold(self) -> np.ndarray:
+        """(k,) squared radius (m^2) of a disc about the centroid holding the polygon, grown
+        by far more than rounding: a point outside it is outside the polygon."""
+        v = self._local[0]
+        reach = np.sqrt((v * v).sum(axis=2).max(axis=1))
+        return (reach * (1.0 + 1e-12) + 1e-9) ** 2
+
     def _edges(self, zone) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        cen = self._centroids[zone]
-        return self._padded[zone] - cen[:, None], self._next[zone] - cen[:, None], cen
+        """Edge starts and ends (P, V, 2) relative to the centroids (P, 2) of prisms ``zone``."""
+        v, w = self._local
+        return v[zone], w[zone], self._centroids[zone]
 
     def point_distance(self, p, zone) -> np.ndarray:
+        """Distance (P,), m, of points ``p`` (P, 3) to prisms ``zone`` (P,), 0 inside."""
         v, w, cen = self._edges(zone)
-        q = p[:, :2] - cen
-        plan = np.where(_inside_polygon(q, v, w), 0.0, _polygon_edge_distance(q, v, w))
+        inside, edge = _point_ring(p[:, :2] - cen, v, w)
+        plan = np.where(inside, 0.0, edge)
         return np.hypot(plan, _height_gap(p[:, 2], self.floors[zone], self.ceilings[zone]))
 
     def depth(self, p, zone) -> np.ndarray:
+        """How deep (P,), m, points ``p`` (P, 3) are inside prisms ``zone``: 0 outside. Only
+        points strictly between floor and ceiling and in the disc of :attr:`_hold` are
+        tested against the polygon; every other one is outside."""
         out = np.zeros(len(p))
-        for part in _chunks(len(p), self.vertices.shape[1]):
-            v, w, cen = self._edges(zone[part])
-            q = p[part, :2] - cen
-            inner = np.minimum(_polygon_edge_distance(q, v, w),
-                               np.minimum(p[part, 2] - self.floors[zone[part]],
-                                          self.ceilings[zone[part]] - p[part, 2]))
-            out[part] = np.where(_inside_polygon(q, v, w), np.maximum(inner, 0.0), 0.0)
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        q = p[:, :2] - self._centroids[zone]
+        maybe = np.flatnonzero((p[:, 2] > lo) & (p[:, 2] < hi)
+                               & (np.einsum("ij,ij->i", q, q) <= self._hold[zone]))
+        for part in _chunks(len(maybe), self.vertices.shape[1]):
+            i = maybe[part]
+            v, w, _ = self._edges(zone[i])
+            inside, edge = _point_ring(q[i], v, w)
+            inner = np.minimum(edge, np.minimum(p[i, 2] - lo[i], hi[i] - p[i, 2]))
+            out[i] = np.where(inside, np.maximum(inner, 0.0), 0.0)
         return out
 
     def pair_distance(self, a, b, zone) -> np.ndarray:
+        """Exact distance (P,), m, from segments a->b (P, 3) to the solid prisms ``zone``."""
         out = np.empty(len(a))
         for part in _chunks(len(a), 4 * self.vertices.shape[1]):
             out[part] = self._pair_distance(a[part], b[part], zone[part])
         return out
 
     def _pair_distance(self, a, b, zone) -> np.ndarray:
-        v, w, cen = self._edges(zone)
+        cen = self._centroids[zone]
         lo, hi = self.floors[zone], self.ceilings[zone]
         a = np.column_stack([a[:, :2] - cen, a[:, 2]])
         b = np.column_stack([b[:, :2] - cen, b[:, 2]])
@@ -508,30 +570,31 @@ class Prisms:
         t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
         i = np.flatnonzero(t0 <= t1)  # between floor and ceiling: plan view
         if len(i):
+            v, w, _ = self._edges(zone[i])
             p = a[i, :2] + t0[i, None] * d[i, :2]
             q = a[i, :2] + t1[i, None] * d[i, :2]
-            best[i] = _segment_polygon_2d(p, q, v[i], w[i])
+            best[i] = _segment_polygon_2d(p, q, v, w)
         for level, above in ((hi, True), (lo, False)):  # above the ceiling, below the floor
             s0, s1 = _part(a[:, 2], d[:, 2], level, above)
             i = np.flatnonzero((s0 <= s1) & np.isfinite(level) & (best > 0.0))
             if not len(i):
                 continue
+            v, w, _ = self._edges(zone[i])
             p = a[i] + s0[i, None] * d[i]
             q = a[i] + s1[i, None] * d[i]
             cap = level[i, None, None]
-            v3 = np.concatenate([v[i], np.broadcast_to(cap, v[i].shape[:2] + (1,))], axis=2)
-            w3 = np.concatenate([w[i], np.broadcast_to(cap, w[i].shape[:2] + (1,))], axis=2)
+            v3 = np.concatenate([v, np.broadcast_to(cap, v.shape[:2] + (1,))], axis=2)
+            w3 = np.concatenate([w, np.broadcast_to(cap, w.shape[:2] + (1,))], axis=2)
             rim = segment_segment_distance(p[:, None], q[:, None], v3, w3).min(axis=1)
-            ends = np.minimum(self._local_point_distance(p, v[i], w[i], lo[i], hi[i]),
-                              self._local_point_distance(q, v[i], w[i], lo[i], hi[i]))
+            ends = np.minimum(self._local_point_distance(p, v, w, lo[i], hi[i]),
+                              self._local_point_distance(q, v, w, lo[i], hi[i]))
             best[i] = np.minimum(best[i], np.minimum(rim, ends))
         return best
 
     @staticmethod
     def _local_point_distance(p, v, w, lo, hi) -> np.ndarray:
-        plan = np.where(_inside_polygon(p[:, :2], v, w), 0.0,
-                        _polygon_edge_distance(p[:, :2], v, w))
-        return np.hypot(plan, _height_gap(p[:, 2], lo, hi))
+        inside, edge = _point_ring(p[:, :2], v, w)
+        return np.hypot(np.where(inside, 0.0, edge), _height_gap(p[:, 2], lo, hi))
 
     def pair_clearance(self, a, b, zone) -> np.ndarray:
         """Signed clearance (P,) of segment a[p]->b[p] to prism zone[p]; each group of
