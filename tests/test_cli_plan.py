@@ -60,6 +60,19 @@ def test_no_feasible_path_exits_3_and_writes_nothing(write_scene, tmp_path):
     assert not out.exists()
 
 
+def test_a_swarms_exit_3_states_what_feasible_needs(write_scene, tmp_path):
+    """Feasible means clearance + the exporter's 2 cm (+ the track margin for missions)."""
+    data = walled_scene()
+    data["planner"].update(algorithm="npso", iterations=5)
+    path = write_scene(data)
+    plain = CliRunner().invoke(main, ["plan", str(path), "-q"])
+    mission = CliRunner().invoke(main, ["plan", str(path), "-q", "-o", str(tmp_path / "m.plan")])
+    assert plain.exit_code == mission.exit_code == 3
+    assert "1.02 m required (1 m clearance + 0.02 m rounding margin)" in plain.stderr
+    assert ("2.52 m required (1 m clearance + 1.5 m track margin + 0.02 m rounding margin)"
+            in mission.stderr)
+
+
 def test_unseen_dense_scene_in_a_child_process(tmp_path):
     """400 m x 400 m x 80 m with 45 NFZ: the written samples clear every NFZ."""
     data = random_scene(seed=11)

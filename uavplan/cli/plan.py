@@ -10,6 +10,7 @@ from click.core import ParameterSource
 
 from ..errors import InputError, NoFeasiblePathError
 from ..fileio import check_writable, write_atomic
+from ..flyable import ROUNDING_MARGIN
 from ..jsonfields import json_text
 from ..link.url import parse_url
 from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
@@ -159,7 +160,7 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         raise NoFeasiblePathError(
             f"{scenario}: no feasible path found by {result.algorithm} (seed {result.seed}):"
             f" best path comes within {result.min_clearance:.2f} m of an NFZ surface,"
-            f" {result.scenario.clearance:g} m required{_margin_note(result.scenario, margin)};"
+            f" {_feasible_note(result.scenario, margin)};"
             " try more --particles/--iterations or another --seed"
         )
     exported = None
@@ -191,6 +192,15 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             whole_plan = suffix == ".plan"  # .waypoints hold no fence or rally
             upload_and_report(exported.mission, vehicle_url, quiet=quiet, fence=whole_plan,
                               rally=whole_plan)
+
+
+def _feasible_note(scenario, margin: float) -> str:
+    """What a feasible path must keep, e.g. "2.02 m required (2 m clearance + 0.02 m
+    rounding margin)": the clearance (with any track margin) and the exporter's margin."""
+    track = f" + {margin:g} m track margin" if margin else ""
+    return (f"{scenario.clearance + ROUNDING_MARGIN:.2f} m required"
+            f" ({scenario.clearance - margin:g} m clearance{track}"
+            f" + {ROUNDING_MARGIN:g} m rounding margin)")
 
 
 def _margin_note(scenario, margin: float) -> str:
