@@ -410,3 +410,30 @@ def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_
     assert check.exit_code == 0, check.output
     legs = file_legs(out, ".plan", data["origin"])
     assert np.linalg.norm(legs[2] - s.start) < 0.02 and np.linalg.norm(legs[-2] - s.goal) < 0.02
+
+
+@pytest.mark.parametrize("offset, fenced", [(0.0, True), (40_000.0, False)])
+def test_a_fence_column_leaning_onto_a_high_leg_is_left_out(offset, fenced):
+    """40 km from the origin the autopilot's fence column (the geodetic vertical over
+    the footprint) leans about 6 mrad from local z: 0.5 m at 80 m up, so a leg passing
+    0.3 m beside the footprint there would be inside the column the vehicle enforces."""
+    from uavplan.geodesy import geodetic2local, local2geodetic
+    from uavplan.mission.fence import column_lean
+    from uavplan.mission.safety import FlownRoute
+
+    base = np.array([offset, 0.0, 0.0])
+    s = parse_scenario(scene(bounds={"min": (base - [0, 50, 0]).tolist(),
+                                     "max": (base + [100, 50, 100]).tolist()},
+                             start=(base + [1, -40, 80]).tolist(),
+                             goal=(base + [99, -40, 80]).tolist(),
+                             nfz=[{"shape": "cylinder", "center": (base[:2] + [50, 0]).tolist(),
+                                   "radius": 5.0, "ceiling": 20.0}]))
+    leg = np.array([base + [0, 5.3, 80], base + [100, 5.3, 80]])  # 0.3 m beside, 60 m above
+    route = FlownRoute(leg, ["home", "seq 1"], np.array([True]))
+    lean = column_lean(leg, s)
+    assert (lean < 0.3) == fenced
+    assert cylinder_entered(route, s)[0] == (not fenced)
+    # the lean is what the geodetic vertical does: at 80 m up, down to local z = 0
+    up = local2geodetic(leg, s.origin)
+    up[:, 2] -= 80.0
+    assert lean >= np.linalg.norm(geodetic2local(up, s.origin)[:, :2] - leg[:, :2], axis=1).max()
