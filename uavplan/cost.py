@@ -51,6 +51,7 @@ _ROUNDING = 32 * float(np.finfo(float).eps)
 _EXACT_COST = 16.0  # an exact segment distance costs about this many pruning-product pairs
 _GRID_GROWTH = 2.0  # each coarser zone grid has cells this many times larger
 _GRID_APRON = 0.25  # of the extent: zone grids reach this far beyond the bounds
+_GRID_SPLIT = 2  # a solid grid's cells are cut this many times along each axis for its lists
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,6 +225,25 @@ def _cell_boxes(first: np.ndarray, size: np.ndarray, total: np.ndarray
     return zone, ix, iy, iz
 
 
+def _box_lists(low, high, origin, side, shape, span, first, size, total
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Cell lists (starts, members) of the boxes ``low``..``high`` (n, 3) in the grid of
+    cubes of ``side`` (m) from ``origin``, ``shape`` cells: box i is listed in every cell
+    of its candidate block (``first``, ``size``, ``total`` cells) whose Euclidean gap to
+    it is at most ``span``; each cell's list in increasing box order."""
+    zone, ix, iy, iz = _cell_boxes(first.astype(np.intp), size, total)
+    cell_low = origin + side * np.column_stack([ix, iy, iz])
+    gap = np.maximum(cell_low - high[zone], 0.0)
+    gap += np.maximum(low[zone] - (cell_low + side), 0.0)
+    near = np.einsum("ij,ij->i", gap, gap) <= span * span
+    cell = (ix[near] * shape[1] + iy[near]) * shape[2] + iz[near]
+    zone = zone[near]
+    counts = np.bincount(cell, minlength=int(np.prod(shape)))
+    order = np.argsort(cell, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
+    return starts, zone[order].astype(np.intp)
+
+
 @dataclass(frozen=True, eq=False)
 class ZoneGrid:
     """Cubic cells over the bounds listing the zones a short segment may touch.
@@ -332,20 +352,34 @@ class ZoneGrid:
             if total.sum() <= _GRID_MAX_ENTRIES:
                 break
             side *= _GRID_GROWTH
-        zone, ix, iy, iz = _cell_boxes(first.astype(np.intp), size, total)
-        cell_low = origin + side * np.column_stack([ix, iy, iz])
-        gap = np.maximum(cell_low - high[zone], 0.0)
-        gap += np.maximum(low[zone] - (cell_low + side), 0.0)
-        near = np.einsum("ij,ij->i", gap, gap) <= span * span
-        cell = (ix[near] * shape[1] + iy[near]) * shape[2] + iz[near]
-        zone = zone[near]
-        counts = np.bincount(cell, minlength=int(shape.prod()))
-        if counts.mean() * _GRID_ADVANTAGE > n:
+        starts, members = _box_lists(low, high, origin, side, shape, span, first, size, total)
+        if len(members) / (len(starts) - 1) * _GRID_ADVANTAGE > n:  # the mean list
             return None
-        order = np.argsort(cell, kind="stable")
-        starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
-        return cls(origin, side, tuple(int(k) for k in shape), reach, starts,
-                   zone[order].astype(np.intp))
+        return cls(origin, side, tuple(int(k) for k in shape), reach, starts, members)
+
+    def refined(self, low, high, split: int) -> ZoneGrid:
+        """This grid of boxes ``low``..``high`` (n, 3) (as given to :meth:`build_boxes`) with
+        each cell cut into ``split`` x ``split`` x ``split`` cells: the same ``reach``,
+        origin and covered region (so a segment goes to the same grid), shorter lists.
+        Fewer cuts, or this grid, when the lists would exceed the build limits."""
+        top = self.origin + self.cell * np.array(self.shape)
+        low = np.minimum(np.maximum(low, self.origin), np.maximum(high, self.origin))
+        high = np.maximum(np.minimum(high, top), low)
+        span = self.reach + _PRUNE_SLACK
+        for cuts in range(split, 1, -1):
+            shape = np.array(self.shape, np.intp) * cuts
+            side = self.cell / cuts
+            first = np.clip(np.floor((low - span - self.origin) / side), 0, shape - 1)
+            last = np.clip(np.floor((high + span - self.origin) / side), 0, shape - 1)
+            size = (last - first + 1).astype(np.intp)
+            total = size.prod(axis=1)
+            if total.sum() > _GRID_MAX_ENTRIES or shape.prod() > _GRID_MAX_TOTAL:
+                continue
+            starts, members = _box_lists(low, high, self.origin, side, shape, span, first, size,
+                                         total)
+            return ZoneGrid(self.origin, side, tuple(int(k) for k in shape), self.reach, starts,
+                            members)
+        return self
 
     def cells_in(self, low: np.ndarray, high: np.ndarray) -> int:
         """How many cells overlap the box ``low``..``high`` (m)."""
@@ -413,6 +447,13 @@ class SolidCost:
                                         side=grid.cell * _GRID_GROWTH)
         return grids
 
+    @cached_property
+    def _fine_grids(self) -> list[ZoneGrid]:
+        """:attr:`_grids` with cells cut :data:`_GRID_SPLIT` times along each axis: each still
+        takes the segments it took, and its lists are shorter (fewer candidate pairs)."""
+        low, high = self._boxes
+        return [grid.refined(low, high, _GRID_SPLIT) for grid in self._grids]
+
     def depths(self, xyz, steps, lengths, n_samples) -> tuple[np.ndarray, np.ndarray]:
         """Depth ratios and flat segment indices of the pairs that may touch."""
         mid = xyz[:, :-1] + 0.5 * steps
@@ -455,7 +496,7 @@ class SolidCost:
         return np.ascontiguousarray(center.T), radius
 
     def _candidates(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
-        return grid_pairs(self._grids, self._reaching, mid, half)
+        return grid_pairs(self._fine_grids, self._reaching, mid, half)
 
     def _reaching(self, mid, half) -> tuple[np.ndarray, np.ndarray]:
         """(segment, zone) pairs whose midpoint is within half its length of an inflated box."""
