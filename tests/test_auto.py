@@ -86,7 +86,7 @@ def test_3d_without_exact_or_lattice_route_falls_back_to_npso_restarts(monkeypat
 
 
 def test_3d_wall_says_start_and_goal_are_apart(monkeypatch):
-    monkeypatch.setattr(auto, "FALLBACK_BUDGET", 0.0)  # one n-PSO try only
+    monkeypatch.setattr(auto, "FALLBACK_RESTARTS", 1)  # one n-PSO try only
     wall = [{"center": [x, 50, z], "radius": 8} for x in range(0, 101, 10)
             for z in range(0, 41, 10)]
     s = parse_scenario(scene(start=[50, 10, 15], goal=[50, 90, 15], nfz=wall,

@@ -12,8 +12,8 @@ by tests/independent.py's own geodesy, must clear every zone by the clearance an
 clearance + the firmware's track margin (what the exporter keeps, README "Track margin")
 less the sampling and rounding slack; every exclusion fence must be a zone's footprint
 that no leg enters. Exit 3 (no path) and exit 2 (a zone blocks the climb or landing)
-are allowed and counted as hypothesis events; auto's n-PSO fallback gets 0.3 s instead
-of 5 s, so that exit 3 stays cheap. Hypothesis is derandomised: every run draws the same
+are allowed and counted as hypothesis events; auto's n-PSO fallback gets one run
+instead of four, so that exit 3 stays cheap. Hypothesis is derandomised: every run draws the same
 80 scenes, after 4 explicit ones (a wall to fly over 40 km out, a blocked climb, a
 walled-off plane): 14-21 s on this machine's two shared cores, 500 passed locally.
 """
@@ -40,7 +40,7 @@ ORIGIN = {"lat": 47.397742, "lon": 8.545594, "alt": 488.0}
 TRACK_MARGIN = {"ardupilot": 1.5, "px4": 2.0}  # README "Track margin", the defaults
 STEP = 0.02  # m, sample spacing along a leg for the vertical solids
 SLACK = 0.03  # m below clearance + track margin: half a STEP, 1e-7 degree rounding, geodesy
-FALLBACK_BUDGET = 0.3  # s of auto's n-PSO restarts (5 s in uavplan): keeps exit 3 cheap
+FALLBACK_RESTARTS = 1  # auto's n-PSO runs (4 in uavplan): keeps exit 3 cheap
 
 
 def _solid_distance(p: np.ndarray, zone: dict) -> np.ndarray:
@@ -312,7 +312,7 @@ def test_mixed_zone_missions_pass_check_and_an_independent_shapely_check(scene, 
         args = ["plan", str(scene_file), "-q", "-o", str(out), "--firmware", firmware]
         args += ["--end", end] if end else []
         args += ["--geofence"] if geofence else []
-        with mock.patch.object(auto, "FALLBACK_BUDGET", FALLBACK_BUDGET):
+        with mock.patch.object(auto, "FALLBACK_RESTARTS", FALLBACK_RESTARTS):
             run = CliRunner().invoke(main, args)
         assert run.exit_code in (0, 2, 3), (run.exit_code, run.output, run.stderr,
                                              json.dumps(data))

@@ -15,13 +15,14 @@
    in a corridor about the start-goal line that widens until the route is proven
    shortest or it would hold :data:`MAX_DISCS` discs
    (:func:`uavplan.exact.corridor_route`), so thousands of zones cost little; planes
-   and profiles stop after :data:`ROUTE_BUDGET` s.
+   and profiles stop when :data:`ROUTE_WORK` is spent (work counted, not timed: a plan
+   does not depend on the machine's speed or load).
 2. **Taut.** The shortest route that passes the check is pulled taut against the exact
-   solids (:func:`uavplan.taut.tighten`, :data:`TAUT_BUDGET` s).
+   solids (:func:`uavplan.taut.tighten`).
 3. **Fallbacks.** When no route passes, a 26-connected lattice over the bounds
    (:mod:`uavplan.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
-   the paper's n-PSO is restarted with fresh seeds until a feasible path appears or
-   :data:`FALLBACK_BUDGET` seconds pass (each restart is refused like ``-a npso`` when
+   the paper's n-PSO is restarted with fresh seeds until a feasible path appears, at
+   most :data:`FALLBACK_RESTARTS` times (each restart is refused like ``-a npso`` when
    its work is too large); the lattice says why there is no path when it can.
 4. **Check.** Every candidate is judged like every other plan (the scenario's exact
    :class:`~uavplan.zones.Zones`): its polyline must clear every zone by clearance + the
@@ -43,7 +44,7 @@ import numpy as np
 
 from .cost import path_lengths
 from .cruise import CLIMB_SLOPE, STEEP_SLOPE, cruise_levels, cruise_route
-from .exact import PlaneRoute, plane_route
+from .exact import PlaneRoute, WorkBudget, plane_route
 from .flyable import check_columns, required_clearance
 from .taut import tighten
 
@@ -57,9 +58,9 @@ POLISH = False  # polish the best plane route in 3D (L-BFGS-B): measured no gain
 PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
 MAX_DISCS = 400  # discs a corridor search may grow to (the tangent graph grows as n^2)
 MAX_MISSES = 3  # corridors without a route before a search gives up (each twice as wide)
-ROUTE_BUDGET = 2.0  # s: planes after this are skipped, and profiles once a route passed
-TAUT_BUDGET = 1.0  # s: no tightening round starts after this (uavplan.taut)
-FALLBACK_BUDGET = 5.0  # s of n-PSO restarts when no route exists
+ROUTE_WORK = 400_000  # sum of n^2 over the searches: then no more planes, nor profiles
+#                       once a route passed (twice that without one); about 2 s here
+FALLBACK_RESTARTS = 4  # n-PSO runs (seed, seed + 1, ...) when no route exists
 _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
 
@@ -85,7 +86,7 @@ def plan_auto(scenario, progress=None):
     from .columns import Columns
 
     began = time.perf_counter()
-    deadline = began + ROUTE_BUDGET
+    budget = WorkBudget(ROUTE_WORK)
     need = required_clearance(scenario)
     columns = Columns.of(scenario.zones)
     inflate = _route_inflate(scenario)
@@ -97,25 +98,27 @@ def plan_auto(scenario, progress=None):
         if points is not None:
             best = _shortest_feasible(scenario, [(points, "route")], need, best)
 
-    straight = cruise_route(scenario, columns, reach, None, MAX_DISCS, MAX_MISSES)
+    straight = cruise_route(scenario, columns, reach, None, MAX_DISCS, MAX_MISSES,
+                            budget=budget)
     if straight.points is None and scenario.planar:  # a gap narrower than the margin?
         straight = cruise_route(scenario, columns, scenario.clearance + TIGHT_INFLATE, None,
                                 MAX_DISCS, MAX_MISSES, max_bulge=TIGHT_BULGE)
     consider(straight.points)
     if not scenario.planar:
         if len(scenario.zones.spheres.index):
-            plane = best_plane_route(scenario, inflate, deadline)
+            plane = best_plane_route(scenario, inflate, budget)
             if plane is not None:
                 if POLISH:
                     consider(polish(scenario, plane))
                 consider(plane.points)
         levels = reversed(cruise_levels(scenario, columns, reach))  # fewest discs first
         for level, slope in ((h, k) for h in levels for k in (CLIMB_SLOPE, STEEP_SLOPE)):
-            late = time.perf_counter() - deadline
-            if late > ROUTE_BUDGET or (best is not None and late > 0):
+            if best is None:  # no route yet: the profiles may spend twice the budget
+                budget.limit = 2.0 * ROUTE_WORK
+            if not budget.left() or (best is not None and budget.spent >= ROUTE_WORK):
                 break
             consider(cruise_route(scenario, columns, reach, level, MAX_DISCS, MAX_MISSES,
-                                  slope=slope).points)
+                                  slope=slope, budget=budget).points)
     none_exists = (scenario.planar and straight.points is None and straight.proven
                    and not columns.covered)
     if best is None and none_exists:
@@ -128,8 +131,7 @@ def plan_auto(scenario, progress=None):
         if grid.points is not None:
             best = _shortest_feasible(scenario, [(grid.points, "lattice")], need)
     if best is not None and scenario.nfz_count:
-        taut = tighten(best[0], scenario.zones, need, scenario.bounds_min, scenario.bounds_max,
-                       time.perf_counter() + TAUT_BUDGET)
+        taut = tighten(best[0], scenario.zones, need, scenario.bounds_min, scenario.bounds_max)
         best = _shortest_feasible(scenario, [(taut, best[3])], need, best)
     if progress is not None:
         progress(1, 1)
@@ -162,19 +164,20 @@ def _route_inflate(scenario) -> float:
 
 
 def best_plane_route(scenario, inflate: float = ROUTE_INFLATE,
-                     deadline: float | None = None) -> PlaneRoute | None:
+                     budget: WorkBudget | None = None) -> PlaneRoute | None:
     """The shortest route over planes through start and goal: :data:`TILTS` tilts, then
     a golden-section search (:data:`REFINE` steps) within one step of the best; planes
-    not yet searched at ``deadline`` (``time.perf_counter()``) are skipped."""
+    not yet searched when ``budget`` is spent are skipped."""
     routes = {}
 
     def length(tilt: float) -> float:
         tilt = float(np.mod(tilt, math.pi))
         if tilt not in routes:
-            if deadline is not None and time.perf_counter() > deadline:
+            if budget is not None and not budget.left():
                 return math.inf
             routes[tilt] = plane_route(scenario, inflate=inflate, tilt=tilt,
-                                       max_discs=MAX_DISCS, max_misses=MAX_MISSES)
+                                       max_discs=MAX_DISCS, max_misses=MAX_MISSES,
+                                       budget=budget)
         route = routes[tilt]
         return math.inf if route is None else route.length
 
@@ -291,26 +294,27 @@ def _planar_reason(scenario) -> str:
 
 
 def _fallback(scenario, began: float, progress, reason: str = ""):
-    """n-PSO restarts (seed, seed + 1, ...) until one is feasible or the budget is spent."""
+    """n-PSO runs (seed, seed + 1, ...) until one is feasible, at most
+    :data:`FALLBACK_RESTARTS`."""
     from .planner import plan as swarm_plan
 
     seed = scenario.planner.seed
     result = None
     while result is None or (not result.feasible
-                             and time.perf_counter() - began < FALLBACK_BUDGET):
+                             and seed - scenario.planner.seed < FALLBACK_RESTARTS):
         result = swarm_plan(scenario.with_planner(algorithm="npso", seed=seed % 2**64),
-                      climb=False, landing=False)
+                            climb=False, landing=False)
         seed += 1
     result.algorithm = "auto"
     result.curve = f"npso-restart-{seed - scenario.planner.seed}"
     result.wall_time = time.perf_counter() - began
     if not result.feasible and reason:
-        result.reason = f"{reason}; n-PSO restarts found none in {FALLBACK_BUDGET:g} s either"
+        result.reason = (f"{reason}; {FALLBACK_RESTARTS} n-PSO restarts found none"
+                         " either")
     elif not result.feasible:
         result.reason = ("no feasible path found: no route over an altitude profile or a"
                          " plane through start and goal, and n-PSO restarts (seeds"
-                         f" {scenario.planner.seed}..{seed - 1}) found none in"
-                         f" {FALLBACK_BUDGET:g} s")
+                         f" {scenario.planner.seed}..{seed - 1}) found none")
     return result
 
 

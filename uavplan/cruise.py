@@ -50,12 +50,13 @@ class CruiseRoute:
 
 def cruise_route(scenario, columns, clearance: float, cruise: float | None = None,
                  max_discs: float = math.inf, max_misses: float = math.inf,
-                 max_bulge: float = 0.01, slope: float = CLIMB_SLOPE) -> CruiseRoute:
+                 max_bulge: float = 0.01, slope: float = CLIMB_SLOPE,
+                 budget=None) -> CruiseRoute:
     """The shortest route over the profile ``cruise`` keeping ``clearance`` m (plan
     view and height) from every zone of ``columns``, climbing and descending at
     ``slope`` (m per m in plan view); its ``points`` are None when the
     corridor search finds no track (:func:`uavplan.exact.corridor_route` for
-    ``max_discs`` and ``max_misses``)."""
+    ``max_discs``, ``max_misses`` and ``budget``)."""
     start, goal = scenario.start.astype(float), scenario.goal.astype(float)
     low, high = _band(start, goal, columns, clearance, cruise, slope)
     centers, radii, polygons = columns.discs(clearance, low, high)
@@ -63,7 +64,7 @@ def cruise_route(scenario, columns, clearance: float, cruise: float | None = Non
     walls = [[1.0, 0.0, bmax[0]], [-1.0, 0.0, -bmin[0]], [0.0, 1.0, bmax[1]],
              [0.0, -1.0, -bmin[1]]]
     found = corridor_route(start[:2], goal[:2], centers, radii, walls, max_discs, max_misses,
-                           polygons)
+                           polygons, budget)
     if found.route is None:
         return CruiseRoute(None, math.inf, cruise, found.proven, found.discs)
     track = found.route.polyline(max_bulge=max_bulge)

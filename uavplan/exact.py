@@ -283,6 +283,23 @@ class Polygons:
         return Polygons([self.rings[i] for i in keep], self.reach[keep])
 
 
+class WorkBudget:
+    """Graph-search work a planner allows itself, counted, not timed, so that a plan
+    does not depend on the machine's speed or load: a search among n discs spends n^2
+    (the tangent graph's size)."""
+
+    def __init__(self, limit: float):
+        self.limit = float(limit)
+        self.spent = 0.0
+
+    def left(self) -> bool:
+        """Whether less than the limit is spent."""
+        return self.spent < self.limit
+
+    def spend(self, discs: int) -> None:
+        self.spent += float(discs) ** 2
+
+
 @dataclass(frozen=True)
 class CorridorRoute:
     """:func:`corridor_route`'s answer: the route (None: none found) and whether it is
@@ -294,8 +311,8 @@ class CorridorRoute:
 
 
 def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = math.inf,
-                   max_misses: float = math.inf,
-                   polygons: Polygons | None = None) -> CorridorRoute:
+                   max_misses: float = math.inf, polygons: Polygons | None = None,
+                   budget: WorkBudget | None = None) -> CorridorRoute:
     """:func:`shortest_route` searched in a rectangle about the start-goal segment that
     widens until it proves the route: every path as short lies in the ellipse with foci
     start and goal and that length as major axis, so once the ellipse is inside the
@@ -303,8 +320,8 @@ def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = m
     :data:`CORRIDOR_DISCS` discs nearest the segment; stops unproven when the next
     rectangle would hold more than ``max_discs`` discs (the route found is still valid:
     the rectangle's sides are walls), at once, without a route, when the first one
-    does, and after ``max_misses`` corridors (each twice as wide) held no route.
-    Units as :func:`shortest_route`."""
+    does, after ``max_misses`` corridors (each twice as wide) held no route, and
+    before a search once ``budget`` is spent. Units as :func:`shortest_route`."""
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
     centers = np.asarray(centers, float).reshape(-1, 2)
@@ -326,7 +343,7 @@ def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = m
                 float(np.median(radii)) * 4.0 if len(radii) else 0.0, 1e-3)
     every = float(max(np.abs(across).max() + radii.max(), along.max() - span + radii.max(),
                       radii.max() - along.min())) if len(radii) else 0.0
-    misses = 0
+    misses, route = 0, None
     while True:
         keep = inside(width)
         if keep.sum() > max_discs:  # even the narrowest corridor is too crowded
@@ -334,6 +351,10 @@ def corridor_route(start, goal, centers, radii, walls=None, max_discs: float = m
         sides = np.array([[*normal, width + normal @ start], [*-normal, width - normal @ start],
                           [*axis, span + width + axis @ start], [*-axis, width - axis @ start]])
         whole = width >= every
+        if budget is not None and not budget.left():  # the last route found, unproven
+            return CorridorRoute(route, False, int(keep.sum()))
+        if budget is not None:
+            budget.spend(int(keep.sum()))
         route = shortest_route(start, goal, centers[keep], radii[keep],
                                walls if whole else np.vstack([walls, sides]),
                                None if polygons is None else polygons.near_box(
@@ -581,11 +602,12 @@ def plane_frame(scenario, tilt: float) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0, max_bulge: float = 0.01,
-                max_discs: float = math.inf, max_misses: float = math.inf) -> PlaneRoute | None:
+                max_discs: float = math.inf, max_misses: float = math.inf,
+                budget: WorkBudget | None = None) -> PlaneRoute | None:
     """The shortest route in the plane :func:`plane_frame` (``tilt``) from start to goal
     that keeps ``scenario.clearance + inflate`` m from every zone and stays inside the
-    bounds; None when that plane holds none. With ``max_discs`` or ``max_misses`` the
-    search is a :func:`corridor_route` that may stop short of a proof."""
+    bounds; None when that plane holds none. With ``max_discs``, ``max_misses`` or a
+    ``budget`` the search is a :func:`corridor_route` that may stop short of a proof."""
     origin, e1, e2 = plane_frame(scenario, tilt)
     normal = np.cross(e1, e2)
     rel = scenario.nfz_centers - origin
@@ -605,7 +627,7 @@ def plane_route(scenario, inflate: float = 0.0, tilt: float = 0.0, max_bulge: fl
     to_plane = np.column_stack([(scenario.start - origin) @ e1, (scenario.start - origin) @ e2])
     goal = np.array([(scenario.goal - origin) @ e1, (scenario.goal - origin) @ e2])
     route = corridor_route(to_plane[0], goal, centers, radii, walls, max_discs,
-                           max_misses).route
+                           max_misses, budget=budget).route
     if route is None:
         return None
     flat = route.polyline(max_bulge=max_bulge)

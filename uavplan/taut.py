@@ -25,9 +25,6 @@ are metres in the scenario's local ENU frame.
 
 from __future__ import annotations
 
-import math
-import time
-
 import numpy as np
 
 ROUNDS = 8  # split, pull and slide rounds at most
@@ -37,18 +34,17 @@ GAIN = 1e-4  # relative: stop when a round shortens the route by less than this
 SLACK = 1e-9  # m kept above ``need``: the final judge sums the same distances differently
 
 
-def tighten(points: np.ndarray, zones, need: float, low: np.ndarray, high: np.ndarray,
-            deadline: float = math.inf) -> np.ndarray:
+def tighten(points: np.ndarray, zones, need: float, low: np.ndarray,
+            high: np.ndarray) -> np.ndarray:
     """The polyline ``points`` (n, 3), clear of ``zones`` by ``need`` m and inside the box
     ``low``-``high``, made shorter and still so: same ends, every leg judged exactly.
-    No round starts, and SLSQP does not run, after ``deadline`` (``time.perf_counter()``)."""
+    The work is bounded by counts (rounds, vertices, iterations), never by time, so the
+    result does not depend on the machine."""
     zones = _near(points, zones, need)
     need = need + SLACK
     path = _shortcut(points, zones, need)
     length = first = _length(path)
     for _ in range(ROUNDS):
-        if time.perf_counter() > deadline:
-            break
         path = _split(path)
         for parity in (1, 2, 1, 2):
             path = _pull(path, zones, need, parity)
@@ -58,8 +54,8 @@ def tighten(points: np.ndarray, zones, need: float, low: np.ndarray, high: np.nd
             break
         length = shorter
     path = _shortcut(path, zones, need)
-    if time.perf_counter() > deadline or length > first * (1.0 - GAIN):
-        return path  # out of time, or already taut (a route around spheres): no SLSQP
+    if length > first * (1.0 - GAIN):
+        return path  # already taut (a route around spheres): no SLSQP
     return _settle(path, zones, need, low, high)
 
 
