@@ -181,14 +181,21 @@ def _segment_polygon_2d(a, b, v, w) -> np.ndarray:
     side = sx * ay - sy * ax  # minus the segment's side of edge start j (o1 negated)
     crosses = (side * np.roll(side, -1, axis=1) < 0) & ((ex * ay - ey * ax) * (ex * by - ey * bx)
                                                         < 0)
-    crosses = crosses.any(axis=1)
-    # The nearest of the ends to the edges, and of the edge starts (the vertices) to the
-    # segment: squared distances, as :func:`point_segment_distance` forms them.
-    near = _clamped_square(ax, ay, ex, ey, edge_square)
-    np.minimum(near, _clamped_square(bx, by, ex, ey, edge_square), out=near)
-    np.minimum(near, _clamped_square(-ax, -ay, sx, sy, ss), out=near)
-    inside = _inside_from(a[:, 0, None], ax, ay, v, ex, ey)
-    return np.where(crosses | inside, 0.0, np.sqrt(near.min(axis=1)))
+    meets = crosses.any(axis=1) | _inside_from(a[:, 0, None], ax, ay, v, ex, ey)
+    out = np.zeros(len(a))
+    rest = np.flatnonzero(~meets)  # only segments that miss the region need the distance
+    if len(rest) < len(a):
+        ax, ay, bx, by, ex, ey, edge_square = (x[rest] for x in (ax, ay, bx, by, ex, ey,
+                                                                  edge_square))
+        sx, sy, ss = sx[rest], sy[rest], ss[rest]
+    if len(rest):
+        # The nearest of the ends to the edges, and of the edge starts (the vertices) to
+        # the segment: squared distances, as :func:`point_segment_distance` forms them.
+        near = _clamped_square(ax, ay, ex, ey, edge_square)
+        np.minimum(near, _clamped_square(bx, by, ex, ey, edge_square), out=near)
+        np.minimum(near, _clamped_square(-ax, -ay, sx, sy, ss), out=near)
+        out[rest] = np.sqrt(near.min(axis=1))
+    return out
 
 
 def _clamped_square(px, py, dx, dy, dd) -> np.ndarray:
@@ -379,24 +386,39 @@ class Cylinders:
         return best
 
     def _golden(self, a, d, zone) -> np.ndarray:
-        """min over t of the convex point distance along a + t d, never above the truth."""
+        """min over t of the convex point distance (m) along a + t d, never above the truth.
+
+        The point distance is :meth:`point_distance`'s, with the cylinders' values gathered
+        once rather than at each of the search's steps."""
         g = (math.sqrt(5.0) - 1.0) / 2.0
+        (ax, ay, az), (dx, dy, dz) = a.T, d.T
+        cx, cy = self.centers[zone].T
+        r, lo, hi = self.radii[zone], self.floors[zone], self.ceilings[zone]
 
         def f(t):
-            return self.point_distance(a + t[:, None] * d, zone)
+            x = ax + t * dx
+            x -= cx
+            y = ay + t * dy
+            y -= cy
+            plan = np.hypot(x, y)
+            plan -= r
+            np.maximum(plan, 0.0, out=plan)
+            z = az + t * dz
+            return np.hypot(plan, _height_gap(z, lo, hi))
 
-        lo, hi = np.zeros(len(a)), np.ones(len(a))
-        x1, x2 = hi - g, lo + g
+        lo_t, hi_t = np.zeros(len(a)), np.ones(len(a))
+        x1, x2 = hi_t - g, lo_t + g
         f1, f2 = f(x1), f(x2)
         for _ in range(_GOLDEN_STEPS):
-            left = f1 <= f2  # the minimum is in [lo, x2]
-            hi = np.where(left, x2, hi)
-            lo = np.where(left, lo, x1)
-            new = np.where(left, hi - g * (hi - lo), lo + g * (hi - lo))
+            left = f1 <= f2  # the minimum is in [lo_t, x2]
+            hi_t = np.where(left, x2, hi_t)
+            lo_t = np.where(left, lo_t, x1)
+            width = g * (hi_t - lo_t)
+            new = np.where(left, hi_t - width, lo_t + width)
             fn = f(new)
             x1, x2, f1, f2 = (np.where(left, new, x2), np.where(left, x1, new),
                               np.where(left, fn, f2), np.where(left, f1, fn))
-        found = np.minimum(np.minimum(f(lo), f(hi)), np.minimum(f1, f2))
+        found = np.minimum(np.minimum(f(lo_t), f(hi_t)), np.minimum(f1, f2))
         found = np.minimum(found, np.minimum(f(np.zeros(len(a))), f(np.ones(len(a)))))
         length = np.sqrt((d * d).sum(axis=1))
         return np.maximum(found - _GOLDEN_SLACK * length - 1e-12, 0.0)
