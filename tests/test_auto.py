@@ -135,3 +135,19 @@ def test_a_start_3_cm_from_the_clearance_still_gets_a_route(planar):
     s = parse_scenario(data)
     result = plan(s, climb=False, landing=False)
     assert result.feasible and result.curve == "route"
+
+
+def test_a_slow_machine_gets_the_same_route(monkeypatch):
+    """Budgets are counted, not timed: a clock running 1,000x fast changes nothing."""
+    data = scene(nfz=[{"shape": "cylinder", "center": [50, 50], "radius": 12, "ceiling": 35},
+                      {"shape": "prism", "polygon": [[20, 20], [35, 22], [30, 40]],
+                       "ceiling": 25},
+                      {"center": [70, 75, 15], "radius": 8}])
+    s = parse_scenario(data)
+    normal = plan(s)
+    import time
+
+    real = time.perf_counter
+    monkeypatch.setattr(time, "perf_counter", lambda: 1000.0 * real())
+    slow = plan(s)
+    assert slow.feasible and np.array_equal(slow.path, normal.path)
