@@ -458,13 +458,25 @@ class SolidCost:
         """Depth ratios and flat segment indices of the pairs that may touch."""
         mid = xyz[:, :-1] + 0.5 * steps
         mid[:, n_samples - 1 :: n_samples] = np.nan
-        segment, zone = self._candidates(mid, 0.5 * lengths[:-1])
+        half = 0.5 * lengths[:-1]
+        segment, zone = self._candidates(mid, half)
         if not len(segment):
             return np.zeros(0), segment
-        # An exact lower bound first: the plan-view distance to the solid's enclosing
-        # circle with the height gap to its floor..ceiling. Pairs it puts at least I away
-        # have depth 0 and skip the exact distance.
         center, radius = self._circles
+        # Exact lower bounds first, the cheaper one first. Every point of a segment is
+        # within its half length of the midpoint, so a pair whose midpoint is more than
+        # half + I from the solid's enclosing circle (plan view) or from its floor..ceiling
+        # passes neither the next bound nor has depth > 0; the reach is grown by more
+        # than the next bound's tolerance (I 1e-9 and 1e-6 m) and rounding.
+        m = mid[:, segment]
+        reach = half[segment] + (self.inflate * (1.0 + 1e-9) + 2e-6)
+        plan = np.hypot(m[0] - center[0, zone], m[1] - center[1, zone]) - radius[zone]
+        height = np.maximum(self.shape.floors[zone] - m[2], m[2] - self.shape.ceilings[zone])
+        keep = np.flatnonzero((plan <= reach) & (height <= reach))
+        segment, zone = segment[keep], zone[keep]
+        # Then the plan-view distance of the segment to the enclosing circle with the
+        # height gap to floor..ceiling. Pairs it puts at least I away have depth 0 and
+        # skip the exact distance.
         a, d = xyz[:, segment], steps[:, segment]
         to = center[:, zone] - a[:2]
         dd = d[0] * d[0] + d[1] * d[1]
