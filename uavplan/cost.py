@@ -75,11 +75,12 @@ class SwarmCost:
         """Unitless violation (P,): summed NFZ depth ratios plus out-of-bounds ratios."""
         n_paths, n_samples, _ = shape
         total = np.zeros(n_paths)
+        mid = _midpoints(xyz, steps, n_samples) if len(self.radii) or self.solids else None
         if len(self.radii):
-            depth, segment = self._zone_depths(xyz, steps, lengths.ravel(), n_samples)
+            depth, segment = self._zone_depths(xyz, steps, lengths.ravel(), n_samples, mid)
             total += np.bincount(segment // n_samples, weights=depth, minlength=n_paths)
         for solid in self.solids:  # one pass per shape type, each over all its pairs
-            depth, segment = solid.depths(xyz, steps, lengths.ravel(), n_samples)
+            depth, segment = solid.depths(xyz, steps, lengths.ravel(), n_samples, mid)
             total += np.bincount(segment // n_samples, weights=depth, minlength=n_paths)
         extent = np.maximum(self.bounds_max - self.bounds_min, 1.0)[:, None]
         outside = np.maximum(self.bounds_min[:, None] - xyz, 0.0)
@@ -88,15 +89,16 @@ class SwarmCost:
         total += outside.sum(axis=0).reshape(n_paths, n_samples).sum(axis=1)
         return total
 
-    def _zone_depths(self, xyz, steps, lengths, n_samples) -> tuple[np.ndarray, np.ndarray]:
+    def _zone_depths(self, xyz, steps, lengths, n_samples, mid=None
+                     ) -> tuple[np.ndarray, np.ndarray]:
         """Depths max(0, 1 - d_ij / R_i) and flat segment indices j of the pairs that can touch.
 
-        Segment j runs from ``xyz[:, j]`` by ``steps[:, j]``. Exact, but computed
-        only for candidate pairs (:meth:`_candidates`); every other pair is
-        provably outside its zone and has depth 0.
+        Segment j runs from ``xyz[:, j]`` by ``steps[:, j]`` (midpoint ``mid[:, j]``,
+        :func:`_midpoints`). Exact, but computed only for candidate pairs
+        (:meth:`_candidates`); every other pair is provably outside its zone and has depth 0.
         """
-        mid = xyz[:, :-1] + 0.5 * steps
-        mid[:, n_samples - 1 :: n_samples] = np.nan  # steps from one path to the next: no pairs
+        if mid is None:
+            mid = _midpoints(xyz, steps, n_samples)
         segment, zone = self._candidates(mid, 0.5 * lengths[:-1])
         d = steps[:, segment]
         to_center = self._centers_by_axis[:, zone] - xyz[:, segment]
@@ -193,14 +195,20 @@ def grid_pairs(
     """
     if not grids:
         return reaching(mid, half)  # NaN midpoints fail its test
-    remaining = np.flatnonzero(~np.isnan(mid[0]))
     segments, zones = [], []
+    remaining = None  # the segments no grid so far took: at first all of them
     for grid in grids:
-        cell, fits = grid.locate(mid[:, remaining], half[remaining])
-        which, zone = grid.listed(cell[fits])
-        segments.append(remaining[fits][which])
+        if remaining is None:  # no gather: NaN midpoints fit no cell, and stay out
+            cell, fits = grid.locate(mid, half)
+            taken = np.flatnonzero(fits)
+            remaining = np.flatnonzero(~fits & ~np.isnan(mid[0]))
+        else:
+            cell, fits = grid.locate(mid[:, remaining], half[remaining])
+            taken = remaining[fits]
+            remaining = remaining[~fits]
+        which, zone = grid.listed(cell)
+        segments.append(taken[which])
         zones.append(zone)
-        remaining = remaining[~fits]
         if len(remaining) == 0:
             break
     if len(remaining):
@@ -397,13 +405,15 @@ class ZoneGrid:
         return which, self.members[first[which] + offset]
 
     def locate(self, mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Flat cell index (N,) of midpoints (3, N), and whether the cell's list covers them."""
-        index = np.floor((mid - self.origin[:, None]) / self.cell)
+        """Flat cell indices of the midpoints (3, N) with half lengths (N,) that the lists
+        cover, and which those are ((N,) bool)."""
+        index = mid - self.origin[:, None]
+        index /= self.cell
+        np.floor(index, out=index)
         fits = half <= self.reach
         for axis in range(3):  # False for NaN midpoints too
             fits &= (index[axis] >= 0) & (index[axis] < self.shape[axis])
-        index[:, ~fits] = 0.0
-        index = index.astype(np.intp)
+        index = index[:, fits].astype(np.intp)
         return (index[0] * self.shape[1] + index[1]) * self.shape[2] + index[2], fits
 
 
@@ -454,10 +464,11 @@ class SolidCost:
         low, high = self._boxes
         return [grid.refined(low, high, _GRID_SPLIT) for grid in self._grids]
 
-    def depths(self, xyz, steps, lengths, n_samples) -> tuple[np.ndarray, np.ndarray]:
-        """Depth ratios and flat segment indices of the pairs that may touch."""
-        mid = xyz[:, :-1] + 0.5 * steps
-        mid[:, n_samples - 1 :: n_samples] = np.nan
+    def depths(self, xyz, steps, lengths, n_samples, mid=None) -> tuple[np.ndarray, np.ndarray]:
+        """Depth ratios and flat segment indices of the pairs that may touch (``mid``: the
+        segments' midpoints, :func:`_midpoints`, when the caller has them)."""
+        if mid is None:
+            mid = _midpoints(xyz, steps, n_samples)
         half = 0.5 * lengths[:-1]
         segment, zone = self._candidates(mid, half)
         if not len(segment):
@@ -551,6 +562,14 @@ def solid_costs(zones, inflate: float, bounds_min: np.ndarray, bounds_max: np.nd
             out.append(SolidCost(part, inflate, np.asarray(bounds_min, float),
                                  np.asarray(bounds_max, float)))
     return tuple(out)
+
+
+def _midpoints(xyz: np.ndarray, steps: np.ndarray, n_samples: int) -> np.ndarray:
+    """Midpoints (3, P*M - 1), m, of the steps; NaN for the steps from one path to the next
+    (they have no pairs)."""
+    mid = xyz[:, :-1] + 0.5 * steps
+    mid[:, n_samples - 1 :: n_samples] = np.nan
+    return mid
 
 
 def _flat_steps(paths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
