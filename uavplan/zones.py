@@ -632,8 +632,24 @@ class Prisms:
         return out
 
     def _pair_clearance(self, a, b, zone) -> np.ndarray:
-        return self.pair_distance(a, b, zone) - np.maximum(self.depth(a, zone),
-                                                           self.depth(b, zone))
+        """Distance (m) minus the deeper end's depth, with depths only where they may be
+        above 0. An end deeper than 0 is strictly between floor and ceiling and inside the
+        polygon; the segment's part between floor and ceiling then starts at it exactly
+        (the start: parameter 0) or ends at it (the end: parameter 1, exactly when
+        a + (b - a) gives b back in the prism's frame), so the distance is 0."""
+        dist = self.pair_distance(a, b, zone)
+        cen = self._centroids[zone]
+        start, end = a[:, :2] - cen, b[:, :2] - cen
+        back = (start + (end - start) == end).all(axis=1)
+        meets = dist <= 0.0
+        deep = np.zeros(len(a))
+        i = np.flatnonzero(meets)
+        if len(i):
+            deep[i] = self.depth(a[i], zone[i])
+        i = np.flatnonzero(meets | ~back)
+        if len(i):
+            deep[i] = np.maximum(deep[i], self.depth(b[i], zone[i]))
+        return dist - deep
 
     def clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         n, k = len(a), len(self.counts)
