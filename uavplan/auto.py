@@ -51,11 +51,8 @@ from .taut import tighten
 ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
 TIGHT_INFLATE = 0.0205  # m: just above the 2 cm rounding margin, when 0.05 m finds no route
 TIGHT_BULGE = 0.0002  # m, the arcs' polygon corners outside the circle then
-POLISH_INFLATE = 0.05  # m, the polish's own target beyond the clearance
 TILTS = 12  # planes through start and goal tried in 3D (every 15 degrees)
 REFINE = 8  # golden-section steps on the best tilt
-POLISH = False  # polish the best plane route in 3D (L-BFGS-B): measured no gain, see README
-PENALTY = 1e5  # 1/m, weight of the squared violation in the polish
 MAX_DISCS = 400  # discs a corridor search may grow to (the tangent graph grows as n^2)
 MAX_MISSES = 3  # corridors without a route before a search gives up (each twice as wide)
 ROUTE_WORK = 400_000  # sum of n^2 over the searches: then no more planes, nor profiles
@@ -108,8 +105,6 @@ def plan_auto(scenario, progress=None):
         if len(scenario.zones.spheres.index):
             plane = best_plane_route(scenario, inflate, budget)
             if plane is not None:
-                if POLISH:
-                    consider(polish(scenario, plane))
                 consider(plane.points)
         levels = reversed(cruise_levels(scenario, columns, reach))  # fewest discs first
         for level, slope in ((h, k) for h in levels for k in (CLIMB_SLOPE, STEEP_SLOPE)):
@@ -203,66 +198,6 @@ def best_plane_route(scenario, inflate: float = ROUTE_INFLATE,
     return min(found, key=lambda r: r.length)
 
 
-def polish(scenario, route: PlaneRoute, vertices: int | None = None) -> np.ndarray:
-    """The plane route shortened in 3D (polyline, start and goal fixed), see module doc."""
-    from scipy.optimize import minimize
-
-    points = route.points
-    length = float(path_lengths(points[None])[0])
-    centers, reach = _zones(scenario, POLISH_INFLATE)
-    if vertices is None:
-        spacing = 0.5 * float(np.median(reach)) if len(reach) else length
-        vertices = int(np.clip(math.ceil(length / max(spacing, 1e-3)), 24, 300))
-    x0 = _resample(points, vertices + 2)[1:-1]
-    start, goal = scenario.start.astype(float), scenario.goal.astype(float)
-    lower = np.tile(scenario.bounds_min, vertices)
-    upper = np.tile(scenario.bounds_max, vertices)
-
-    def cost(flat):
-        inner = flat.reshape(-1, 3)
-        p = np.vstack([start, inner, goal])
-        value, grad = _length_and_penalty(p, centers, reach)
-        return value, grad[1:-1].ravel()
-
-    found = minimize(cost, x0.ravel(), jac=True, method="L-BFGS-B",
-                     bounds=list(zip(lower, upper, strict=True)),
-                     options={"maxiter": 400, "gtol": 1e-7})
-    return np.vstack([start, found.x.reshape(-1, 3), goal])
-
-
-def _length_and_penalty(p, centers, reach):
-    """Length + PENALTY * sum max(0, R - d)^2 of polyline ``p`` (n, 3) and its gradient."""
-    a, b = p[:-1], p[1:]
-    step = b - a
-    norm = np.maximum(np.linalg.norm(step, axis=1), 1e-12)
-    unit = step / norm[:, None]
-    grad = np.zeros_like(p)
-    grad[:-1] -= unit
-    grad[1:] += unit
-    value = float(norm.sum())
-    if len(reach):
-        dd = np.maximum((step * step).sum(axis=1), 1e-24)
-        t = np.clip(((centers[None, :, :] - a[:, None, :]) * step[:, None, :]).sum(axis=2)
-                    / dd[:, None], 0.0, 1.0)  # (S, n)
-        near = a[:, None, :] + t[..., None] * step[:, None, :]
-        diff = near - centers[None, :, :]
-        d = np.maximum(np.linalg.norm(diff, axis=2), 1e-12)
-        violation = np.maximum(reach[None, :] - d, 0.0)
-        if violation.any():
-            value += PENALTY * float((violation**2).sum())
-            pull = (-2.0 * PENALTY * violation / d)[..., None] * diff  # d term / d near
-            grad[:-1] += ((1.0 - t)[..., None] * pull).sum(axis=1)
-            grad[1:] += (t[..., None] * pull).sum(axis=1)
-    return value, grad
-
-
-def _resample(points: np.ndarray, count: int) -> np.ndarray:
-    """``count`` points evenly spaced along the polyline ``points``."""
-    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    where = np.linspace(0.0, along[-1], count)
-    return np.column_stack([np.interp(where, along, points[:, k]) for k in range(3)])
-
-
 def densify(points: np.ndarray, spacing: float) -> np.ndarray:
     """The polyline with points added so that no gap exceeds ``spacing`` (as
     :func:`uavplan.spline.densify`, without importing scipy.interpolate)."""
@@ -272,13 +207,6 @@ def densify(points: np.ndarray, spacing: float) -> np.ndarray:
     first = np.cumsum(pieces) - pieces
     fraction = (np.arange(len(owner)) - first[owner]) / pieces[owner]
     return np.vstack([points[owner] + fraction[:, None] * steps[owner], points[-1:]])
-
-
-def _zones(scenario, inflate: float) -> tuple[np.ndarray, np.ndarray]:
-    reach = scenario.nfz_radii + scenario.clearance + inflate
-    nearest = np.clip(scenario.nfz_centers, scenario.bounds_min, scenario.bounds_max)
-    keep = np.linalg.norm(scenario.nfz_centers - nearest, axis=1) < reach
-    return scenario.nfz_centers[keep], reach[keep]
 
 
 def _inside(scenario, path: np.ndarray) -> bool:

@@ -156,7 +156,7 @@ def plan(
     k = settings.handles or DEFAULT_HANDLES
     m = settings.samples or default_samples(scenario)
     check_columns(scenario, climb=climb, landing=landing)
-    if settings.algorithm == "auto":  # the default pipeline: global route + polish
+    if settings.algorithm == "auto":  # the default pipeline: exact routes, pulled taut
         from .auto import plan_auto
 
         return plan_auto(scenario, progress)

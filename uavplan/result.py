@@ -33,7 +33,7 @@ class PlanResult:
     diversity_history: np.ndarray = field(repr=False)
     neighbourhood_history: np.ndarray = field(repr=False)
     wall_time: float = 0.0  # s
-    curve: str = "smoothed"  # which of CURVES ``path`` follows (auto: route, polished, ...)
+    curve: str = "smoothed"  # which of CURVES ``path`` follows (auto: route, lattice, ...)
     reason: str = ""  # auto: why no path exists, when it can tell
 
     def to_dict(self) -> dict[str, Any]:
