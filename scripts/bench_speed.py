@@ -26,7 +26,9 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
    radius at the same place (per-zone speed of the solid kernel against the sphere
    kernel), and the user's path as processes: ``uavplan plan -o mission.plan`` then
    ``uavplan check`` of that file (0 unsafe legs: exit 0).
-5. Single solids in a 100 m box (a prism, a cylinder, a cylinder lower than the goal,
+5. A 1 km city of 1,089 rectangular buildings (10-60 m tall, 2 m clearance), flown
+   at 5 m (through the streets) and at 30 m (over the low ones).
+6. Single solids in a 100 m box (a prism, a cylinder, a cylinder lower than the goal,
    three mixed shapes): the default planner's length against n-PSO's best of seeds 1-5.
 
 Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
@@ -127,6 +129,9 @@ def main() -> None:
     _row("n-PSO", scene, algorithm="npso")
     _row("as spheres", airspace_scene(solids=False), algorithm="npso")
     _mission_row(scene)
+    print("city: 1 km x 1 km x 100 m, 1,089 buildings (12-20 m, 10-60 m tall), 2 m clearance")
+    for z in (5.0, 30.0):
+        _row(f"at {z:g} m", city_scene(z), export=True)
     print("solids: default (auto) against n-PSO's best of seeds 1-5, 100 m x 100 m x 40 m")
     for label, zones in SOLID_SCENES.items():
         scene = parse_scenario({**SMALL_BOX, "nfz": zones}, source=f"<{label}>")
@@ -210,6 +215,25 @@ def airspace_scene(count: int = 1000, seed: int = 7, solids: bool = True) -> Sce
         "bounds": {"min": [0, 0, 0], "max": [side, side, height]},
         "start": start.tolist(), "goal": goal.tolist(), "nfz": nfz, "clearance": 5.0,
     }, source=f"<airspace-{2 * count}>")
+
+
+def city_scene(altitude: float, seed: int = 4) -> Scenario:
+    """A seeded 1 km city: a 33 x 33 grid of rectangular prisms 12-20 m wide and 10-60 m
+    tall every 30 m, start and goal at opposite corners at ``altitude`` m."""
+    rng = np.random.default_rng(seed)
+    nfz = []
+    for i in range(33):
+        for j in range(33):
+            x, y = 15 + 30 * i, 15 + 30 * j
+            w, h = rng.uniform(12, 20, 2)
+            nfz.append({"shape": "prism", "ceiling": float(rng.uniform(10, 60)),
+                        "polygon": [[x, y], [x + w, y], [x + w, y + h], [x, y + h]]})
+    return parse_scenario({
+        "name": "city", "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+        "bounds": {"min": [0, 0, 0], "max": [1000, 1000, 100]},
+        "start": [5, 5, altitude], "goal": [995, 990, altitude], "nfz": nfz,
+        "clearance": 2.0,
+    }, source="<city>")
 
 
 def dense_scene(kind: str, count: int = 10_000, seed: int = 3) -> Scenario:

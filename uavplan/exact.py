@@ -42,22 +42,37 @@ class Route2D:
     def polyline(self, max_bulge: float = 0.01, max_angle: float = 0.1) -> np.ndarray:
         """Points (n, 2) of a polyline that never enters a disc: every arc is replaced by
         its circumscribed polygon (tangent lines), whose corners lie at most
-        ``max_bulge`` m outside the circle; a piece turns by at most ``max_angle`` rad."""
-        points = [self.pieces[0][1] if self.pieces[0][0] == "line" else None]
-        for piece in self.pieces:
-            if piece[0] == "line":
-                points.append(piece[2])
-                continue
-            _, centre, radius, start, sweep = piece
-            step = min(max_angle, 2.0 * math.acos(min(1.0, radius / (radius + max_bulge))))
-            count = max(1, math.ceil(abs(sweep) / max(step, 1e-6)))
+        ``max_bulge`` m outside the circle; a piece turns by at most ``max_angle`` rad.
+        All pieces at once: a route through a city has thousands of short arcs."""
+        arc = np.array([piece[0] == "arc" for piece in self.pieces])
+        arcs = [piece for piece in self.pieces if piece[0] == "arc"]
+        centre = np.array([a[1] for a in arcs], float).reshape(-1, 2)
+        radius = np.array([a[2] for a in arcs], float)
+        start = np.array([a[3] for a in arcs], float)
+        sweep = np.array([a[4] for a in arcs], float)
+        bulge = 2.0 * np.arccos(np.minimum(1.0, radius / (radius + max_bulge)))
+        step = np.minimum(max_angle, bulge)
+        count = np.maximum(1, np.ceil(np.abs(sweep) / np.maximum(step, 1e-6))).astype(int)
+        size = np.ones(len(self.pieces), int)
+        size[arc] = count + 1  # the corners, then the arc's end
+        first = np.cumsum(size) - size
+        out = np.empty((int(size.sum()), 2))
+        lines = [piece for piece in self.pieces if piece[0] == "line"]
+        if lines:
+            out[first[~arc]] = np.array([line[2] for line in lines], float)
+        if arcs:
+            owner = np.repeat(np.arange(len(arcs)), count)
+            k = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
             delta = sweep / count
-            angles = start + (np.arange(count) + 0.5) * delta
-            corner = radius / math.cos(delta / 2.0)
-            points += list(centre + corner * np.column_stack([np.cos(angles), np.sin(angles)]))
+            angles = start[owner] + (k + 0.5) * delta[owner]
+            corner = (radius / np.cos(delta / 2.0))[owner, None]
+            at = first[arc][owner] + k
+            out[at] = centre[owner] + corner * np.column_stack([np.cos(angles), np.sin(angles)])
             end = start + sweep
-            points.append(centre + radius * np.array([math.cos(end), math.sin(end)]))
-        pts = np.array([p for p in points if p is not None], dtype=float)
+            out[first[arc] + count] = centre + radius[:, None] * np.column_stack(
+                [np.cos(end), np.sin(end)])
+        head = [self.pieces[0][1]] if self.pieces and self.pieces[0][0] == "line" else []
+        pts = np.vstack([np.array(head, float).reshape(-1, 2), out])
         keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12])
         keep[-1] = True
         return pts[keep]
