@@ -37,12 +37,11 @@ ROUND = 0.5  # polygon area / enclosing-circle area at or above which one circle
 @dataclass(frozen=True)
 class Columns:
     """Every zone as spheres and vertical columns (local ENU m): ``owner`` maps each
-    sphere and column back to its zone's index in the scenario; ``polygon`` maps a
+    column back to its zone's index in the scenario; ``polygon`` maps a
     column that is a vertex of an exactly searched prism to its polygon (else -1)."""
 
     sphere_centers: np.ndarray  # (s, 3)
     sphere_radii: np.ndarray  # (s,)
-    sphere_owner: np.ndarray  # (s,)
     centers: np.ndarray  # (k, 2)
     radii: np.ndarray  # (k,)
     floors: np.ndarray  # (k,)
@@ -66,7 +65,7 @@ class Columns:
         pick = np.flatnonzero(~exact)[pick]
         which = np.concatenate([pick, vertex_row]).astype(np.intp)
         return cls(
-            sphere_centers=s.centers, sphere_radii=s.radii, sphere_owner=s.index,
+            sphere_centers=s.centers, sphere_radii=s.radii,
             centers=np.vstack([cyl.centers, centers, *rings]) if rings else
             np.vstack([cyl.centers, centers]),
             radii=np.concatenate([cyl.radii, radii, np.zeros(len(vertex_row))]),
