@@ -35,6 +35,7 @@ class Script:
     nack_seq: int | None = None  # NACK this seq with nack_result
     nack_result: int = mavlink.MAV_MISSION_INVALID_PARAM1
     alter_seq: int | None = None  # store this seq with z + 5 m
+    alter_times: int | None = None  # ... in that many uploads only (None: always)
     stall_seq: int | None = None  # fall silent instead of requesting this seq
     signing_key: bytes | None = None
     boot_seconds: float = 0.0  # report MAV_STATE_BOOT and refuse uploads this long, as ArduPilot
@@ -144,10 +145,12 @@ class ScriptedVehicle:
                 self._ack(script.nack_result, mission_type)
                 return
             item = MissionItem.from_attributes(msg)
-            if seq == script.alter_seq:
+            if seq == script.alter_seq and script.alter_times != 0:
                 item = replace(item, z=item.z + 5.0)
             items[seq] = item
         self.stored[mission_type] = [items[seq] for seq in range(count)]
+        if script.alter_times and script.alter_seq in items:
+            script.alter_times -= 1
         self._ack(mavlink.MAV_MISSION_ACCEPTED, mission_type)
 
     def _send(self, mission_type: int) -> None:

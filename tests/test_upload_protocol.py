@@ -77,6 +77,15 @@ def test_a_vehicle_storing_something_else_fails_verification():
     assert "mission item 4 differs" in str(err.value) and "z 11.0" in str(err.value)
 
 
+def test_a_transfer_garbled_once_is_sent_again_and_verifies():
+    """A lossy link can leave the vehicle holding something else once (MAVSDK's server
+    under duplicated packets did): the list goes up again and verifies."""
+    script = Script(alter_seq=4, alter_times=1)
+    with ScriptedVehicle(script) as vehicle:
+        report = _upload(vehicle, mission(7))
+    assert report.verified["mission"] == 7 and report.attempts == 2 and script.alter_times == 0
+
+
 def test_download_of_an_empty_vehicle_still_acks():
     with ScriptedVehicle() as vehicle:
         onboard = download_mission(parse_url(vehicle.url), timeout=10)

@@ -148,7 +148,8 @@ def _upload_verified(
     vehicle: Vehicle, items: list[MissionItem], wire: list[MissionItem], mission_type: int,
     family: str, deadline: Deadline, attempts: int, progress: Progress | None, copies: int,
 ) -> int:
-    """Upload one list and verify it; return the number of attempts it took."""
+    """Upload one list and verify it; return the number of attempts it took. A list
+    that reads back different is sent again while attempts remain, then reported."""
     first_index = len(wire) - len(items)
     for attempt in range(1, attempts + 1):
         last = attempt == attempts or deadline.expired()
@@ -169,11 +170,11 @@ def _upload_verified(
             verify_items(items, from_wire(read_back, family, mission_type)[0], KIND[mission_type],
                          family, mission_type)
         except VerificationError:
-            if ack_lost is None:
-                raise  # a completed upload that reads back different: report it
-            if last:
+            if not last:
+                continue  # a lossy link can garble a transfer (MAVSDK, duplicated packets)
+            if ack_lost is not None:
                 raise ack_lost from None
-            continue
+            raise  # still different after every attempt: report it
         return attempt
     raise AssertionError("unreachable: the last attempt returns or raises")
 
