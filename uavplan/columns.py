@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -109,6 +110,13 @@ class Columns:
         return (np.vstack([self.sphere_centers[sphere, :2], self.centers[column]]),
                 np.concatenate([sphere_r, column_r[column]]), polygons)
 
+    @cached_property
+    def _polygons(self) -> np.ndarray:
+        """The exactly searched prisms' GEOS polygons, built once."""
+        import shapely
+
+        return shapely.polygons([shapely.linearrings(r) for r in self.rings])
+
     def gaps(self, point: np.ndarray) -> np.ndarray:
         """Plan-view distance (m) from ``point`` (x, y) to every sphere's widest disc
         then every column's footprint (a prism vertex's: its polygon, 0 inside)."""
@@ -118,9 +126,7 @@ class Columns:
         radii = np.concatenate([self.sphere_radii, self.radii])
         gap = np.maximum(np.linalg.norm(centers - point[:2], axis=1) - radii, 0.0)
         if self.rings:
-            polygon = shapely.distance(shapely.Point(point[:2]),
-                                       shapely.polygons([shapely.linearrings(r)
-                                                         for r in self.rings]))
+            polygon = shapely.distance(shapely.Point(point[:2]), self._polygons)
             mine = self.polygon >= 0
             gap[len(self.sphere_radii):][mine] = polygon[self.polygon[mine]]
         return gap
