@@ -303,7 +303,7 @@ def test_geofence_leaves_out_zones_the_route_flies_over(irchel):
     under = {"center": [leg_mid[0], leg_mid[1], 0.0], "radius": 3.0}
     s = parse_scenario({**s0.to_dict(), "nfz": [*s0.to_dict()["nfz"], under]})
     exported = export_mission(result.path, s, ExportSettings(), geofence=True)
-    entered = cylinder_entered(exported.report.route, s)
+    entered = cylinder_entered(exported.report.route, s, 1.5)  # ArduPilot's track margin
     assert entered[-1] and exported.fence_skipped == list(np.nonzero(entered)[0])
     assert len(exported.mission.fence) == s.nfz_count - len(exported.fence_skipped)
     kept = [i for i in range(s.nfz_count) if i not in exported.fence_skipped]

@@ -72,7 +72,9 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
               show_default=True,
               help="Most mission items to write (16 KB ArduPilot boards hold ~724).")
 @click.option("--geofence", is_flag=True,
-              help="Add NFZs no leg flies over or under as exclusion circles (.plan only).")
+              help="Add as exclusion fences the NFZs every leg keeps the track margin from"
+              " in plan view, nearest the path first, as many as --firmware holds"
+              " (.plan only).")
 @click.option("--firmware", type=click.Choice(FIRMWARES), default="ardupilot",
               show_default=True, help="Autopilot the mission is for.")
 @click.option("--track-margin", "track_margin_m", type=FiniteRange(0.0, MAX_TRACK_MARGIN),
@@ -166,7 +168,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     exported = None
     if suffix not in (None, ".json"):  # check every flown leg before anything is written
         settings = ExportSettings(end=end, speed=speed, acceptance_radius=acceptance_radius,
-                                  tolerance=tolerance, max_items=max_items, firmware=firmware)
+                                  tolerance=tolerance, max_items=max_items, firmware=firmware,
+                                  track_margin=margin)
         exported = export_mission(result.path, result.scenario, settings, geofence)
     if plot is not None:
         save_plan_figure(result, plot)

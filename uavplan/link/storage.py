@@ -17,16 +17,33 @@ PX4 v1.16.0 SITL and reading them back; ``tests/test_sitl_upload.py`` keeps it t
 Anything else must come back equal: latitude and longitude exactly (int32 1e-7 deg),
 altitude within :data:`ALT_TOLERANCE` after the autopilot's own rounding, params within
 :data:`PARAM_TOLERANCE` (relative; NaN equals NaN).
+
+How much fence each keeps (:data:`FENCE_STORES`), measured on the same SITLs by
+``scripts/sitl_fence_capacity.py`` (uploads of growing fences until refused):
+
+* ArduPilot Copter: at most 70 items (``MISSION_COUNT`` above is ``MAV_MISSION_NO_SPACE``,
+  "Only 70 items are supported": the fence storage's size / 8) and 560 bytes of fence
+  storage (Copter's ``StorageFence`` areas on boards with 16 KB or more, 48 + 256 + 256):
+  a 4-byte header, 13 bytes per circle, 2 + 8 per vertex per polygon. A larger fence is
+  refused after its last item (``MAV_MISSION_ERROR``, "Fence exceeds storage size"):
+  42 circles fit, 43 do not; one polygon of 69 vertices fits. Its earlier fence stays.
+  A polygon has at most 255 vertices (uint8 count). Boards with a fence file on the SD
+  card (``BRD_SD_FENCE``) hold more; 4 KB boards far less.
+* PX4: at most 64 items, circles and vertices alike (dataman's fence points); a larger
+  ``MISSION_COUNT`` is ``MAV_MISSION_NO_SPACE``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..mission.item import (
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
@@ -102,3 +119,62 @@ def _close(a: float, b: float, tol: float) -> bool:
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
     return abs(a - b) <= tol
+
+
+@dataclass(frozen=True)
+class FenceStore:
+    """How much fence an autopilot keeps: items, bytes of storage and vertices per polygon."""
+
+    name: str  # as a message names it: "ArduPilot Copter"
+    max_items: int
+    max_bytes: int | None = None  # ArduPilot's fence storage; None: items are the limit
+    max_vertices: int | None = None  # per polygon
+
+    def needs(self, polygons: Sequence[int], circles: int) -> tuple[int, int]:
+        """(items, bytes) a fence of polygons with these vertex counts and ``circles``
+        circles takes (bytes in ArduPilot's encoding; 0 where bytes are not the limit)."""
+        items = sum(polygons) + circles
+        if self.max_bytes is None:
+            return items, 0
+        return items, 4 + 13 * circles + sum(2 + 8 * n for n in polygons)
+
+    def holds(self, polygons: Sequence[int], circles: int) -> bool:
+        """Whether that fence fits."""
+        if self.max_vertices is not None and any(n > self.max_vertices for n in polygons):
+            return False
+        items, size = self.needs(polygons, circles)
+        return items <= self.max_items and (self.max_bytes is None or size <= self.max_bytes)
+
+    def limit(self) -> str:
+        """What it holds, e.g. "at most 70 fence items in 560 bytes"."""
+        size = f" in {self.max_bytes} bytes" if self.max_bytes is not None else ""
+        return f"at most {self.max_items} fence items{size}"
+
+    def usage(self, fence: Sequence[MissionItem]) -> str:
+        """What ``fence`` (exclusion/inclusion items) takes, e.g. "64 items, 836 bytes"."""
+        items, size = self.needs(*fence_shapes(fence))
+        return f"{items} items" + (f", {size} bytes" if self.max_bytes is not None else "")
+
+
+FENCE_STORES = {
+    "ardupilot": FenceStore("ArduPilot Copter", max_items=70, max_bytes=560, max_vertices=255),
+    "px4": FenceStore("PX4", max_items=64),
+}
+_VERTICES = (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+
+
+def fence_shapes(fence: Sequence[MissionItem]) -> tuple[list[int], int]:
+    """The vertex count of each polygon in ``fence`` and the number of other items."""
+    polygons: list[int] = []
+    others = 0
+    left = 0
+    for item in fence:
+        if item.command not in _VERTICES:
+            others += 1
+            left = 0
+        elif left == 0:
+            polygons.append(max(1, int(item.param1)))
+            left = polygons[-1] - 1
+        else:
+            left -= 1
+    return polygons, others

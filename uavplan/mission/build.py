@@ -63,6 +63,7 @@ class ExportSettings:
     tolerance: float = 1.0  # largest distance of a leg from the smoothed path
     max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
     firmware: str = "ardupilot"  # one of FIRMWARES
+    track_margin: float | None = None  # m the track strays from the legs; None: firmware's
 
 
 def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings) -> Mission:

@@ -7,12 +7,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..link.storage import FENCE_STORES
 from ..scenario import Scenario
 from .build import ExportSettings, build_mission
 from .fence import exclusion_fence
 from .item import MAV_CMD_NAV_WAYPOINT
 from .model import Mission
 from .safety import SafetyReport, ensure_safe
+from .tracking import track_margin
 
 
 @dataclass
@@ -21,15 +23,25 @@ class MissionExport:
 
     mission: Mission
     report: SafetyReport
-    fence_skipped: list[int] = field(default_factory=list)  # zones whose cylinder legs enter
+    fence_skipped: list[int] = field(default_factory=list)  # a leg is within the margin
+    fence_unheld: list[int] = field(default_factory=list)  # the firmware's store is full
+    firmware: str = "ardupilot"
+    track_margin: float = 0.0  # m: what every fence keeps from every leg in plan view
 
     def warnings(self) -> list[str]:
         """One line per caveat: unchecked RTL, fence zones left out, corner cutting."""
         lines = list(self.report.notes)
         if self.fence_skipped:
             zones = ", ".join(self.report.zone_label(i) for i in self.fence_skipped)
-            lines.append(f"fence: not exported, as the mission flies over or under them and"
-                         f" an exclusion circle forbids that: {zones}")
+            lines.append(f"fence: not exported, as a leg passes over or under them or within"
+                         f" the {self.track_margin:g} m track margin of their footprint in"
+                         f" plan view, and an exclusion fence forbids its whole column: {zones}")
+        if self.fence_unheld:
+            store = FENCE_STORES[self.firmware]
+            zones = ", ".join(self.report.zone_label(i) for i in self.fence_unheld)
+            lines.append(f"fence: not exported, as {store.name} holds {store.limit()}"
+                         f" ({store.usage(self.mission.fence)} fenced, the zones nearest the"
+                         f" path first): {zones}")
         waypoints = [i for i in self.mission.items if i.command == MAV_CMD_NAV_WAYPOINT]
         radius = max((item.param2 for item in waypoints), default=0.0)
         if radius > self.report.required and math.isfinite(self.report.min_clearance):
@@ -44,11 +56,16 @@ def export_mission(
 ) -> MissionExport:
     """Mission for ``path`` (n, 3) local ENU m; raises UnsafeMissionError before any write.
 
-    With ``geofence`` the zones no leg enters become exclusion circles in ``fence``.
+    With ``geofence`` the zones every leg keeps the track margin from (plan view) become
+    exclusion fences in ``fence``, the nearest first, as many as the firmware holds.
     """
     mission = build_mission(path, scenario, settings)
     report = ensure_safe(mission, scenario)
-    skipped: list[int] = []
+    margin = track_margin(settings.firmware, settings.track_margin)
+    exported = MissionExport(mission, report, firmware=settings.firmware, track_margin=margin)
     if geofence:
-        mission.fence, skipped = exclusion_fence(report.route, scenario)
-    return MissionExport(mission, report, skipped)
+        fence = exclusion_fence(report.route, scenario, margin,
+                                FENCE_STORES.get(settings.firmware))
+        mission.fence = fence.items
+        exported.fence_skipped, exported.fence_unheld = fence.beside, fence.unheld
+    return exported

@@ -4,20 +4,26 @@ A fence circle or polygon is 2D: the autopilot forbids the whole infinite vertic
 column over its footprint. Exported with a sphere's radius, a cylinder's circle or a
 prism's polygon, that column contains the zone, so it is conservative horizontally,
 but it also forbids flying over or under the zone, which a 3D plan may legitimately
-do. A zone is therefore exported only when no flown leg (climb and descent included)
-enters its footprint, nor comes within the lean of the geodetic vertical from local z
-(:func:`column_lean`); the others are returned so the caller can say which were left
-out. Items are ordered as a ``.plan`` file and MAVSDK's importer give them back:
-polygon vertices first (``MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION``, param1 = the
-polygon's vertex count), then circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``,
-param1 = radius, m).
+do, and the flown track strays from the legs by up to the track margin
+(:mod:`uavplan.mission.tracking`). A zone is therefore fenced only when every flown leg
+(climb and descent included) keeps the track margin from its footprint in plan view,
+plus the lean of the geodetic vertical from local z (:func:`column_lean`); an ordinary
+flight then never touches the fence. Of those, the zones nearest the path are fenced
+first while the autopilot's fence store holds them (:class:`uavplan.link.storage.FenceStore`);
+a zone that does not fit is passed over for the next. The zones left out are returned so
+the caller can name them. Items are ordered as a ``.plan`` file and MAVSDK's importer
+give them back: polygon vertices first (``MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION``,
+param1 = the polygon's vertex count), then circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``,
+param1 = radius, m), each in zone order.
 """
-
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..geodesy import geodetic2local, local2geodetic
+from ..link.storage import FenceStore
 from ..scenario import Scenario
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
@@ -30,13 +36,21 @@ from .item import (
 from .safety import FlownRoute
 
 
-def cylinder_entered(route: FlownRoute, scenario: Scenario) -> np.ndarray:
+def footprint_gaps(route: FlownRoute, scenario: Scenario) -> np.ndarray:
+    """(n,) least plan-view distance (m) of any leg of ``route`` from zone i's footprint
+    (its fence column near local z), negative where a leg passes over, under or through it."""
+    if scenario.nfz_count == 0 or len(route.points) < 2:
+        return np.full(scenario.nfz_count, np.inf)
+    return scenario.zones.footprint_gap(route.points[:-1], route.points[1:]).min(axis=0)
+
+
+def cylinder_entered(route: FlownRoute, scenario: Scenario, margin: float = 0.0) -> np.ndarray:
     """(n,) bool: whether any leg of ``route`` passes over, under or through zone i's
-    footprint (its fence column), or comes within :func:`column_lean` of it."""
+    footprint (its fence column), or comes within ``margin`` (m, plan view) plus
+    :func:`column_lean` of it."""
     if scenario.nfz_count == 0 or len(route.points) < 2:
         return np.zeros(scenario.nfz_count, dtype=bool)
-    gap = scenario.zones.footprint_gap(route.points[:-1], route.points[1:])
-    return np.any(gap < column_lean(route.points, scenario), axis=0)
+    return footprint_gaps(route, scenario) < margin + column_lean(route.points, scenario)
 
 
 def column_lean(points: np.ndarray, scenario: Scenario) -> float:
@@ -53,35 +67,41 @@ def column_lean(points: np.ndarray, scenario: Scenario) -> float:
     return float(shift.max()) * 1.1 + 0.01
 
 
-def exclusion_fence(route: FlownRoute, scenario: Scenario) -> tuple[list[MissionItem], list[int]]:
-    """Fence items for the zones ``route`` stays out of, and the indices of the others.
+@dataclass
+class ExclusionFence:
+    """Fence items and the zones left out of them (indices into the scenario's zones)."""
+
+    items: list[MissionItem]
+    beside: list[int] = field(default_factory=list)  # a leg is within the margin in plan view
+    unheld: list[int] = field(default_factory=list)  # the autopilot's fence store is full
+
+
+def exclusion_fence(route: FlownRoute, scenario: Scenario, margin: float,
+                    store: FenceStore | None = None) -> ExclusionFence:
+    """Fence items for the zones every leg of ``route`` keeps ``margin`` (m, plan view)
+    from, nearest the path first while ``store`` (None: no limit) holds them.
 
     Items are in ``MAV_FRAME_GLOBAL`` as QGroundControl and MAVSDK send them, seq from 0.
     """
-    entered = cylinder_entered(route, scenario)
-    zones = scenario.zones
-    fields: list[dict] = []
-    prisms = zones.prisms
-    for k in np.flatnonzero(~entered[prisms.index]):
-        vertices = prisms.vertices[k, : prisms.counts[k]]
-        flat = np.column_stack([vertices, np.zeros(len(vertices))])
-        for lat, lon, _ in local2geodetic(flat, scenario.origin):
-            fields.append(dict(command=MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
-                               param1=float(len(vertices)), lat=lat, lon=lon))
-    for shape in (zones.spheres, zones.cylinders):
-        keep = np.flatnonzero(~entered[shape.index])
-        if not len(keep):
-            continue
-        centers = shape.centers[keep]  # a sphere's centre, a cylinder's at the ground
-        if centers.shape[1] == 2:
-            centers = np.column_stack([centers, np.zeros(len(keep))])
-        for k, (lat, lon, _) in zip(keep, local2geodetic(centers, scenario.origin),
-                                    strict=True):
-            fields.append(dict(command=MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
-                               param1=float(shape.radii[k]), lat=lat, lon=lon,
-                               zone=int(shape.index[k])))
-    fields = fields[:len(fields) - _circle_count(fields)] + sorted(
-        fields[len(fields) - _circle_count(fields):], key=lambda f: f["zone"])
+    gaps = footprint_gaps(route, scenario)
+    beside = cylinder_entered(route, scenario, margin)
+    shapes = _zone_fences(scenario)
+    polygons: list[int] = []
+    circles = 0
+    fenced: list[int] = []
+    unheld: list[int] = []
+    for zone in sorted(np.flatnonzero(~beside), key=lambda i: (gaps[i], i)):
+        vertices = [f for f in shapes[zone] if f["command"] == _VERTEX]
+        more = [len(vertices)] if vertices else []
+        if store is None or store.holds(polygons + more, circles + (not vertices)):
+            polygons += more
+            circles += not vertices
+            fenced.append(int(zone))
+        else:
+            unheld.append(int(zone))
+    kept = sorted(fenced)
+    fields = [f for zone in kept for f in shapes[zone] if f["command"] == _VERTEX]
+    fields += [f for zone in kept for f in shapes[zone] if f["command"] != _VERTEX]
     items = [
         MissionItem(
             seq=seq, frame=MAV_FRAME_GLOBAL, command=f["command"], current=int(seq == 0),
@@ -90,8 +110,32 @@ def exclusion_fence(route: FlownRoute, scenario: Scenario) -> tuple[list[Mission
         )
         for seq, f in enumerate(fields)
     ]
-    return items, [int(i) for i in np.nonzero(entered)[0]]
+    return ExclusionFence(items, [int(i) for i in np.flatnonzero(beside)], sorted(unheld))
 
 
-def _circle_count(fields: list[dict]) -> int:
-    return sum(f["command"] == MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION for f in fields)
+_VERTEX = MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+
+
+def _zone_fences(scenario: Scenario) -> dict[int, list[dict]]:
+    """Each zone's fence fields (command, param1, lat, lon): a prism's polygon vertices,
+    a sphere's circle about its centre, a cylinder's about its centre at the ground."""
+    zones = scenario.zones
+    out: dict[int, list[dict]] = {}
+    prisms = zones.prisms
+    for k, zone in enumerate(prisms.index):
+        vertices = prisms.vertices[k, : prisms.counts[k]]
+        flat = np.column_stack([vertices, np.zeros(len(vertices))])
+        out[int(zone)] = [dict(command=_VERTEX, param1=float(len(vertices)), lat=lat, lon=lon)
+                          for lat, lon, _ in local2geodetic(flat, scenario.origin)]
+    for shape in (zones.spheres, zones.cylinders):
+        if not len(shape.index):
+            continue
+        centers = shape.centers  # a sphere's centre, a cylinder's at the ground
+        if centers.shape[1] == 2:
+            centers = np.column_stack([centers, np.zeros(len(centers))])
+        for zone, radius, (lat, lon, _) in zip(shape.index, shape.radii,
+                                               local2geodetic(centers, scenario.origin),
+                                               strict=True):
+            out[int(zone)] = [dict(command=MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+                                   param1=float(radius), lat=lat, lon=lon)]
+    return out
