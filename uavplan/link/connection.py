@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections import deque
 from typing import Any, NoReturn
 
 from ..errors import InputError, LinkTimeoutError
@@ -28,6 +29,7 @@ GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
 HEARTBEAT_PERIOD = 1.0  # s
 VEHICLE_WAIT = 10.0  # s: longest wait for the vehicle's first heartbeat (capped by the deadline)
 POLL_SLICE = 0.05  # s: longest single blocking read, so heartbeats stay on time
+KEPT_TEXTS = 8  # the vehicle's latest STATUSTEXT warnings kept to explain a refusal
 
 
 class MavlinkLink:
@@ -56,6 +58,7 @@ class MavlinkLink:
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
         self._last_heartbeat = 0.0
+        self.texts: deque[str] = deque(maxlen=KEPT_TEXTS)  # vehicle's warnings, oldest first
 
     @property
     def mav(self) -> Any:
@@ -96,9 +99,11 @@ class MavlinkLink:
         """The next message of one of ``types`` from the vehicle, or ``None`` after ``timeout``.
 
         Never waits past the deadline. Sends our GCS heartbeat every second meanwhile,
-        which also tells a ``udpin`` vehicle where we are.
+        which also tells a ``udpin`` vehicle where we are. The vehicle's ``STATUSTEXT``
+        warnings met on the way are kept in :attr:`texts` (they say why it refuses).
         """
         end = time.monotonic() + min(timeout, self.deadline.remaining())
+        wanted = [*types, "STATUSTEXT"]
         while True:
             self._heartbeat_if_due()
             left = end - time.monotonic()
@@ -106,11 +111,15 @@ class MavlinkLink:
                 return None
             try:
                 msg = self.conn.recv_match(
-                    type=list(types), blocking=True, timeout=min(left, POLL_SLICE)
+                    type=wanted, blocking=True, timeout=min(left, POLL_SLICE)
                 )
             except OSError as err:
                 self._closed_by_vehicle(err)
             if msg is None:
+                continue
+            if msg.get_type() == "STATUSTEXT" and "STATUSTEXT" not in types:
+                if self._from_vehicle(msg) and msg.severity <= mavlink.MAV_SEVERITY_WARNING:
+                    self.texts.append(msg.text)
                 continue
             if any_source or self._from_vehicle(msg):
                 return msg

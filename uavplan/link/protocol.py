@@ -10,6 +10,7 @@ periods mean it gave up. A transfer that fails is cancelled with
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from typing import Any
@@ -27,6 +28,7 @@ STEP_TIMEOUT = 1.5  # s: waiting for MISSION_COUNT, the first request or an ACK
 ITEM_TIMEOUT = 0.25  # s: waiting for the next item or request
 MAX_RETRIES = 5
 SILENT_VEHICLE_RETRIES = 2  # upload: a vehicle re-requests by itself; silence this long = gone
+REASON_WAIT = 0.5  # s: after a refusal, for the STATUSTEXT that says why (ArduPilot sends it next)
 PROBE_AFTER = 2  # download: unanswered retries of an item before stepping back
 MAX_PROBES = 6  # download: steps back (1, 2, 4 … 32 items) before giving up
 
@@ -89,6 +91,7 @@ class MissionProtocol:
         kind = KIND[mission_type]
         count = len(items)
         link = self.link
+        link.texts.clear()
         self._send_count(count, mission_type)
         last_seq: int | None = None
         highest = -1
@@ -120,7 +123,7 @@ class MissionProtocol:
                 if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
                     continue  # a duplicate or late item; the vehicle asks again
                 raise VehicleRejectedError(
-                    self._nack(kind, msg.type, last_seq, count, first_index)
+                    self._nack(kind, msg.type, last_seq, count, first_index) + self._reason()
                 )
             if not 0 <= msg.seq < count:
                 continue
@@ -284,6 +287,19 @@ class MissionProtocol:
             with suppress(OSError):
                 self._cancel(mission_type)
             raise
+
+    def _reason(self) -> str:
+        """The vehicle's own words for a refusal, e.g. ' (vehicle: "Fence exceeds storage
+        size")': its warnings since the transfer began, or the first within REASON_WAIT."""
+        link = self.link
+        if not link.texts:
+            end = time.monotonic() + min(REASON_WAIT, link.deadline.remaining())
+            while not link.texts and time.monotonic() < end:
+                msg = link.recv({"STATUSTEXT"}, end - time.monotonic())
+                if msg is not None and msg.severity <= mavlink.MAV_SEVERITY_WARNING:
+                    link.texts.append(msg.text)
+        said = "; ".join(dict.fromkeys(link.texts))
+        return f' (vehicle: "{said}")' if said else ""
 
     def _out_of_time(self, kind: str) -> str:
         return (f"link timeout: gave up after {self.link.deadline.seconds:g} s"

@@ -19,18 +19,22 @@ altitude within :data:`ALT_TOLERANCE` after the autopilot's own rounding, params
 :data:`PARAM_TOLERANCE` (relative; NaN equals NaN).
 
 How much fence each keeps (:data:`FENCE_STORES`), measured on the same SITLs by
-``scripts/sitl_fence_capacity.py`` (uploads of growing fences until refused):
+``scripts/sitl_fence_capacity.py`` (uploads of growing fences, each read back):
 
-* ArduPilot Copter: at most 70 items (``MISSION_COUNT`` above is ``MAV_MISSION_NO_SPACE``,
-  "Only 70 items are supported": the fence storage's size / 8) and 560 bytes of fence
-  storage (Copter's ``StorageFence`` areas on boards with 16 KB or more, 48 + 256 + 256):
-  a 4-byte header, 13 bytes per circle, 2 + 8 per vertex per polygon. A larger fence is
-  refused after its last item (``MAV_MISSION_ERROR``, "Fence exceeds storage size"):
-  42 circles fit, 43 do not; one polygon of 69 vertices fits. Its earlier fence stays.
-  A polygon has at most 255 vertices (uint8 count). Boards with a fence file on the SD
-  card (``BRD_SD_FENCE``) hold more; 4 KB boards far less.
-* PX4: at most 64 items, circles and vertices alike (dataman's fence points); a larger
-  ``MISSION_COUNT`` is ``MAV_MISSION_NO_SPACE``.
+* ArduPilot Copter: at most 70 items (a larger ``MISSION_COUNT`` is
+  ``MAV_MISSION_NO_SPACE``, "Only 70 items are supported": the fence storage's size / 8)
+  in 560 bytes of fence storage (Copter's ``StorageFence`` areas on boards of 16 KB and
+  more, 48 + 256 + 256), counted as AC_PolyFence_loader stores them: a 4-byte header,
+  13 bytes per circle, 2 + 8 per vertex for each polygon and a 1-byte end marker. So
+  42 circles fit and 43 do not, one polygon of 69 vertices fits and of 70 does not, a
+  61-gon with 5 circles (560 bytes) fits. A larger fence is refused after its last item
+  (``MAV_MISSION_ERROR``, "Fence exceeds storage size") and the earlier fence stays;
+  but one that fits only without its end marker (561 bytes here) is accepted by the
+  firmware's own check and the SITL then stops answering (it dumps core). A polygon has
+  at most 255 vertices (uint8 count). Boards with the fence on the SD card
+  (``BRD_SD_FENCE``) hold more, 4 KB boards far less.
+* PX4: at most 64 items, polygon vertices and circles alike (dataman's fence points); a
+  larger ``MISSION_COUNT`` is ``MAV_MISSION_NO_SPACE`` and the earlier fence stays.
 """
 
 from __future__ import annotations
@@ -136,7 +140,7 @@ class FenceStore:
         items = sum(polygons) + circles
         if self.max_bytes is None:
             return items, 0
-        return items, 4 + 13 * circles + sum(2 + 8 * n for n in polygons)
+        return items, 5 + 13 * circles + sum(2 + 8 * n for n in polygons)
 
     def holds(self, polygons: Sequence[int], circles: int) -> bool:
         """Whether that fence fits."""

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from ..errors import InputError, LinkTimeoutError, VerificationError
+from ..errors import InputError, LinkTimeoutError, VehicleRejectedError, VerificationError
 from ..mission.item import (
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,
@@ -23,6 +23,7 @@ from ..mission.item import (
 from ..mission.model import Mission
 from .deadline import Deadline
 from .protocol import KIND, AckLostError, Progress
+from .storage import FENCE_STORES, fence_shapes
 from .url import LinkUrl
 from .verify import verify_items
 from .wire import AUTOPILOTS, from_wire, to_wire
@@ -124,10 +125,15 @@ def upload_mission(
         offset = 0
         for (mission_type, items), wire in zip(lists, wires, strict=True):
             shown = _offset_progress(progress, offset, total)
-            used = _upload_verified(
-                vehicle, items, wire, mission_type, family, deadline, attempts, shown,
-                item_copies,
-            )
+            try:
+                used = _upload_verified(
+                    vehicle, items, wire, mission_type, family, deadline, attempts, shown,
+                    item_copies,
+                )
+            except VehicleRejectedError as err:
+                if mission_type != MAV_MISSION_TYPE_FENCE:
+                    raise
+                raise VehicleRejectedError(f"{err}{fence_hint(items, family)}") from None
             offset += len(wire)
             report.verified[KIND[mission_type]] = len(items)
             report.attempts = max(report.attempts, used)
@@ -135,6 +141,18 @@ def upload_mission(
         vehicle.close()
     report.seconds = time.monotonic() - start
     return report
+
+
+def fence_hint(fence: list[MissionItem], autopilot: str) -> str:
+    """What to do about a refused fence, e.g. "; ArduPilot Copter holds at most 70 fence
+    items in 560 bytes, this fence takes 64 items, 836 bytes: re-plan with ..."."""
+    after = "; the mission was uploaded, the vehicle keeps its earlier fence"
+    store = FENCE_STORES.get(autopilot)
+    if store is None or store.holds(*fence_shapes(fence)):
+        return after
+    return (f"; {store.name} holds {store.limit()}, this fence takes {store.usage(fence)}:"
+            f" re-plan with --geofence --firmware {autopilot} (it fences the zones nearest"
+            f" the path that fit) or upload with --no-fence{after}")
 
 
 def _offset_progress(progress: Progress | None, offset: int, total: int) -> Progress | None:
