@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import shapely
 from pymavlink import mavwp
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -81,3 +82,46 @@ def leg_clearance(path: Path, scenario: dict) -> float:
     legs = file_legs(path, path.suffix, scenario["origin"])
     return min(point_segment_distance(np.array(zone["center"], float), a, b) - zone["radius"]
                for a, b in zip(legs[:-1], legs[1:], strict=True) for zone in scenario["nfz"])
+
+
+def column_at(lat, lon, z, origin):
+    """Local (x, y) of the geodetic vertical through (lat, lon) at local height ``z``."""
+    h = origin["alt"]
+    for _ in range(4):
+        p = enu(lat, lon, h, origin["lat"], origin["lon"], origin["alt"])
+        h -= p[2] - z
+    return p[:2]
+
+
+def fence_gaps(doc: dict, legs: np.ndarray, origin: dict, step: float = 0.1) -> list[float]:
+    """Each written fence's least plan-view distance (m) from the polyline ``legs``
+    (local ENU), negative inside: the column is taken where the autopilot enforces it,
+    the geodetic vertical over its latitudes and longitudes, at each sample's height
+    (in 1 m height bands; at 40 km the column leans 6 mm per metre of height)."""
+    parts = [legs[:1]]
+    for a, b in zip(legs[:-1], legs[1:], strict=True):
+        n = max(1, math.ceil(float(np.linalg.norm(b - a)) / step))
+        parts.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
+    samples = np.vstack(parts)
+    bands = np.round(samples[:, 2])
+    fence = doc.get("geoFence", {"circles": [], "polygons": []})
+    gaps = []
+    for circle in fence["circles"]:
+        lat, lon = circle["circle"]["center"]
+        gap = math.inf
+        for z in np.unique(bands):
+            at = samples[bands == z]
+            c = column_at(lat, lon, z, origin)
+            gap = min(gap, float(np.hypot(*(at[:, :2] - c).T).min()) - circle["circle"]["radius"])
+        gaps.append(gap - 0.5 * step)
+    for polygon in fence["polygons"]:
+        gap = math.inf
+        for z in np.unique(bands):
+            at = samples[bands == z]
+            ring = shapely.Polygon([column_at(lat, lon, z, origin)
+                                    for lat, lon in polygon["polygon"]])
+            inside = shapely.contains_xy(ring, at[:, 0], at[:, 1])
+            gap = min(gap, -1.0 if inside.any() else float(
+                shapely.distance(ring, shapely.points(at[:, :2])).min()))
+        gaps.append(gap - 0.5 * step)
+    return gaps

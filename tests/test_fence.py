@@ -9,16 +9,22 @@ through is never excluded. Judged here with shapely and tests/independent.py's g
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest
 import shapely
 from click.testing import CliRunner
 from conftest import scene
-from independent import enu, file_legs
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from independent import column_at, fence_gaps, file_legs
 
 from uavplan.cli import main
+from uavplan.mission.build import ExportSettings
+from uavplan.mission.export import export_mission
+from uavplan.mission.formats import write_mission
+from uavplan.mission.tracking import with_track_margin
+from uavplan.scenario import parse_scenario
 
 TRACK_MARGIN = {"ardupilot": 1.5, "px4": 2.0}  # README "Track margin", the defaults
 
@@ -41,48 +47,6 @@ def _plan(write_scene, tmp_path, data, *options):
     return out, run
 
 
-def _local(lat, lon, z, origin):
-    """Local (x, y) of the geodetic vertical through (lat, lon) at local height ``z``."""
-    h = origin["alt"]
-    for _ in range(4):
-        p = enu(lat, lon, h, origin["lat"], origin["lon"], origin["alt"])
-        h -= p[2] - z
-    return p[:2]
-
-
-def fence_gaps(doc: dict, legs: np.ndarray, origin: dict, step: float = 0.05) -> list[float]:
-    """Each written fence's least plan-view distance (m) from the polyline ``legs``
-    (local ENU), negative inside: the column is taken where the autopilot enforces it,
-    the geodetic vertical over its latitudes and longitudes, at each sample's height
-    (in 1 m height bands; at 40 km the column leans 6 mm per metre of height)."""
-    parts = [legs[:1]]
-    for a, b in zip(legs[:-1], legs[1:], strict=True):
-        n = max(1, math.ceil(float(np.linalg.norm(b - a)) / step))
-        parts.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
-    samples = np.vstack(parts)
-    bands = np.round(samples[:, 2])
-    fence = doc.get("geoFence", {"circles": [], "polygons": []})
-    gaps = []
-    for circle in fence["circles"]:
-        lat, lon = circle["circle"]["center"]
-        gap = math.inf
-        for z in np.unique(bands):
-            at = samples[bands == z]
-            c = _local(lat, lon, z, origin)
-            gap = min(gap, float(np.hypot(*(at[:, :2] - c).T).min()) - circle["circle"]["radius"])
-        gaps.append(gap - 0.5 * step)
-    for polygon in fence["polygons"]:
-        gap = math.inf
-        for z in np.unique(bands):
-            at = samples[bands == z]
-            ring = shapely.Polygon([_local(lat, lon, z, origin) for lat, lon in polygon["polygon"]])
-            inside = shapely.contains_xy(ring, at[:, 0], at[:, 1])
-            gap = min(gap, -1.0 if inside.any() else float(
-                shapely.distance(ring, shapely.points(at[:, :2])).min()))
-        gaps.append(gap - 0.5 * step)
-    return gaps
-
-
 @pytest.mark.parametrize("firmware", ["ardupilot", "px4"])
 def test_low_zones_beside_the_legs_are_not_fenced_and_a_warning_names_them(
         write_scene, tmp_path, firmware):
@@ -103,3 +67,169 @@ def test_a_smaller_track_margin_fences_them(write_scene, tmp_path):
     fence = json.loads(out.read_text())["geoFence"]
     assert len(fence["circles"]) == 2 and len(fence["polygons"]) == 1
     assert "not exported" not in run.stderr
+
+
+def many_zones(count: int, seed: int) -> dict:
+    """``count`` zones (cylinders, spheres and prisms of 3-8 vertices) scattered over a
+    600 x 600 m box beside the straight line from start to goal, none within 8 m of it."""
+    rng = np.random.default_rng(seed)
+    start, goal = np.array([10.0, 300.0, 60.0]), np.array([590.0, 300.0, 60.0])
+    zones = []
+    while len(zones) < count:
+        c = rng.uniform([0, 0], [600, 600])
+        r = float(rng.uniform(1.0, 6.0))
+        if abs(c[1] - 300.0) < r + 8.0:
+            continue
+        kind = ("cylinder", "sphere", "prism")[len(zones) % 3]
+        if kind == "cylinder":
+            zones.append({"shape": "cylinder", "center": c.round(2).tolist(), "radius": r})
+        elif kind == "sphere":
+            zones.append({"center": [*c.round(2).tolist(), 20.0], "radius": r})
+        else:
+            n = int(rng.integers(3, 9))
+            angle = 2 * np.pi * (np.arange(n) + 0.3 * rng.random(n)) / n
+            ring = c + r * np.column_stack([np.cos(angle), np.sin(angle)])
+            zones.append({"shape": "prism", "polygon": ring.round(2).tolist()})
+    return scene(bounds={"min": [0, 0, 0], "max": [600, 600, 100]}, start=start.tolist(),
+                 goal=goal.tolist(), nfz=zones)
+
+
+def _plan_distance(zone: dict, line) -> float:
+    """Plan-view distance (m) of a zone's footprint from the polyline (shapely)."""
+    if zone.get("shape") == "prism":
+        return float(shapely.Polygon(zone["polygon"]).distance(line))
+    return float(shapely.Point(zone["center"][:2]).distance(line)) - zone["radius"]
+
+
+def _fence_shapes(doc: dict) -> tuple[list[int], int]:
+    fence = doc["geoFence"]
+    return [len(p["polygon"]) for p in fence["polygons"]], len(fence["circles"])
+
+
+def _holds(firmware: str, polygons: list[int], circles: int) -> bool:
+    """README "Geofence": ArduPilot Copter 70 items in 560 bytes (4 header, 13 a circle,
+    2 + 8 n a polygon, 1 end marker), PX4 64 items."""
+    items = sum(polygons) + circles
+    if firmware == "px4":
+        return items <= 64
+    return items <= 70 and 5 + 13 * circles + sum(2 + 8 * n for n in polygons) <= 560
+
+
+def _export_straight(data: dict, firmware: str, out) -> list[str]:
+    """Export the straight start -> goal path as ``out`` (.plan) with --geofence, as
+    `plan` does (without planning); the warnings it prints."""
+    s = with_track_margin(parse_scenario(data), TRACK_MARGIN[firmware])
+    path = np.linspace(s.start, s.goal, 20)
+    exported = export_mission(path, s, ExportSettings(firmware=firmware), geofence=True)
+    write_mission(out, exported.mission, s)
+    return exported.warnings()
+
+
+@pytest.mark.parametrize("firmware, count", [("ardupilot", 64), ("px4", 64),
+                                             ("ardupilot", 300), ("px4", 300)])
+def test_the_fence_fits_the_firmware_nearest_zones_first(write_scene, tmp_path, firmware,
+                                                         count):
+    data = many_zones(count, seed=count)
+    if (firmware, count) == ("ardupilot", 64):  # the command line, planned
+        out, run = _plan(write_scene, tmp_path, data, "--firmware", firmware)
+        warnings = [w.removeprefix("uavplan: warning: ") for w in run.stderr.splitlines()]
+    else:
+        out = tmp_path / "m.plan"
+        warnings = _export_straight(data, firmware, out)
+    doc = json.loads(out.read_text())
+    polygons, circles = _fence_shapes(doc)
+    assert _holds(firmware, polygons, circles) and circles and polygons
+    # which zones the fence holds: each written polygon or circle is one zone's
+    legs = file_legs(out, ".plan", data["origin"])
+    line = shapely.LineString(legs[:, :2])
+    distance = [_plan_distance(z, line) for z in data["nfz"]]
+    fenced = _fenced_zones(doc, data)
+    left = [i for i in range(count) if i not in fenced]
+    (warning,) = [w for w in warnings if w.startswith("fence: not exported")]
+    named = warning.split(": ")[-1].split(", ")
+    assert named == [f"nfz[{i}]" for i in left]  # every zone left out, no other
+    assert ("holds at most 70 fence items in 560 bytes" if firmware == "ardupilot"
+            else "holds at most 64 fence items") in warning
+    # nearest first: a zone was left out only because, with the nearer fenced ones, it
+    # would not fit
+    for i in left:
+        nearer = [k for k in fenced if distance[k] <= distance[i]]
+        shapes = [len(data["nfz"][k]["polygon"]) for k in [*nearer, i]
+                  if data["nfz"][k].get("shape") == "prism"]
+        assert not _holds(firmware, shapes, len(nearer) + 1 - len(shapes)), i
+    assert min(fence_gaps(doc, legs, data["origin"])) >= TRACK_MARGIN[firmware] - 0.01
+
+
+def _fenced_zones(doc: dict, data: dict) -> set[int]:
+    """The zones whose footprint a written fence is (matched in local x, y to 2 cm)."""
+    origin = data["origin"]
+    found = set()
+    for circle in doc["geoFence"]["circles"]:
+        at = column_at(*circle["circle"]["center"], 0.0, origin)
+        found |= {i for i, z in enumerate(data["nfz"]) if z.get("shape") != "prism"
+                  and z["radius"] == circle["circle"]["radius"]
+                  and np.hypot(*(np.array(z["center"][:2]) - at)) < 0.5}
+    for polygon in doc["geoFence"]["polygons"]:
+        ring = shapely.Polygon([column_at(lat, lon, 0.0, origin)
+                                for lat, lon in polygon["polygon"]])
+        found |= {i for i, z in enumerate(data["nfz"]) if z.get("shape") == "prism"
+                  and len(z["polygon"]) == len(polygon["polygon"])
+                  and ring.hausdorff_distance(shapely.Polygon(z["polygon"])) < 0.02}
+    return found
+
+
+@st.composite
+def zones_by_the_line(draw) -> tuple[dict, str, float]:
+    """A scene whose straight line flies at 30 m past low zones (ceilings 10-20 m) at
+    plan-view offsets from -3 m (under the line) to 5 m, and tall zones beside it that
+    keep clearance + margin; up to 40 km from the origin; the firmware and margin."""
+    firmware = draw(st.sampled_from(["ardupilot", "px4"]))
+    margin = draw(st.sampled_from([0.0, 0.5, TRACK_MARGIN[firmware], 3.0]))
+    offset = draw(st.sampled_from([0.0, 0.0, 40_000.0]))
+    zones = []
+    for _ in range(draw(st.integers(1, 10))):
+        x = draw(st.floats(25, 75))
+        side = draw(st.sampled_from([-1, 1]))
+        r = draw(st.floats(1, 6))
+        tall = draw(st.booleans())
+        gap = draw(st.floats(2.0 + margin + 0.05, 8.0) if tall else st.floats(-3.0, 5.0))
+        y = 50 + side * (gap + r)
+        limits = {} if tall else {"ceiling": draw(st.floats(10, 20))}
+        if draw(st.booleans()):
+            zones.append({"shape": "cylinder", "center": [offset + x, y], "radius": r, **limits})
+        else:
+            ring = np.array([[-r, 0], [r, 0], [r, side * 2 * r], [-r, side * 2 * r]])
+            zones.append({"shape": "prism", "polygon": (ring + [offset + x, y - side * r]
+                                                        ).round(3).tolist(), **limits})
+    data = scene(bounds={"min": [offset, 0, 0], "max": [offset + 100, 100, 40]},
+                 start=[offset + 5, 50, 30], goal=[offset + 95, 50, 30], nfz=zones)
+    return data, firmware, margin
+
+
+@settings(max_examples=30, derandomize=True, deadline=None, database=None)
+@given(case=zones_by_the_line())
+def test_every_fence_keeps_the_margin_and_what_may_be_fenced_is(case, tmp_path_factory):
+    """Every fence written keeps >= the track margin from every leg in plan view (so,
+    with any margin, nothing the path flies through is excluded); every zone whose
+    footprint keeps the margin plus the column's lean (< 0.6 m here) is fenced; the
+    warning names exactly the zones left out."""
+    data, firmware, margin = case
+    out = tmp_path_factory.mktemp("fence") / "m.plan"
+    s = with_track_margin(parse_scenario(data), margin)
+    path = np.linspace(s.start, s.goal, 5)
+    exported = export_mission(path, s, ExportSettings(firmware=firmware, track_margin=margin),
+                              geofence=True)
+    write_mission(out, exported.mission, s)
+    doc = json.loads(out.read_text())
+    legs = file_legs(out, ".plan", data["origin"])
+    assert min(fence_gaps(doc, legs, data["origin"]), default=np.inf) >= margin - 0.01
+    line = shapely.LineString(legs[:, :2])
+    fenced = _fenced_zones(doc, data)
+    lean = 0.6 if data["start"][0] > 1000 else 0.05
+    for i, zone in enumerate(data["nfz"]):
+        if _plan_distance(zone, line) >= margin + lean:
+            assert i in fenced, (i, zone)
+    left = [i for i in range(len(data["nfz"])) if i not in fenced]
+    named = [w.split(": ")[-1].split(", ") for w in exported.warnings()
+             if w.startswith("fence: not exported")]
+    assert sorted(sum(named, [])) == sorted(f"nfz[{i}]" for i in left)

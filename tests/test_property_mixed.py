@@ -11,11 +11,12 @@ formats and `--geofence`; a written mission must pass `check`, and its legs, rea
 by tests/independent.py's own geodesy, must clear every zone by the clearance and by the
 clearance + the firmware's track margin (what the exporter keeps, README "Track margin")
 less the sampling and rounding slack; every exclusion fence must be a zone's footprint
-that no leg enters. Exit 3 (no path) and exit 2 (a zone blocks the climb or landing)
-are allowed and counted as hypothesis events; auto's n-PSO fallback gets one run
-instead of four, so that exit 3 stays cheap. Hypothesis is derandomised: every run draws the same
-80 scenes, after 4 explicit ones (a wall to fly over 40 km out, a blocked climb, a
-walled-off plane): 14-21 s on this machine's two shared cores, 500 passed locally.
+that every leg keeps the track margin from in plan view. Exit 3 (no path) and exit 2 (a
+zone blocks the climb or landing) are allowed and counted as hypothesis events; auto's
+n-PSO fallback gets one run instead of four, so that exit 3 stays cheap. Hypothesis is
+derandomised: every run draws the same 80 scenes, after 4 explicit ones (a wall to fly
+over 40 km out, a blocked climb, a walled-off plane): 14-21 s on this machine's two
+shared cores, 500 passed locally.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import shapely
 from click.testing import CliRunner
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
-from independent import enu, file_legs, point_segment_distance
+from independent import enu, fence_gaps, file_legs, point_segment_distance
 
 from uavplan import auto
 from uavplan.cli import main
@@ -130,10 +131,12 @@ def _local_at(lat: float, lon: float, z: float) -> np.ndarray:
     return p[:2]
 
 
-def _check_fence(doc: dict, legs: np.ndarray, data: dict) -> None:
-    """Every exclusion fence is a zone's footprint that no leg enters in plan view: a
-    circle is a sphere's or cylinder's (about the geodetic vertical through the sphere's
-    centre, the cylinder's at the ground), a polygon a prism's (at the ground)."""
+def _check_fence(doc: dict, legs: np.ndarray, data: dict, margin: float) -> None:
+    """Every exclusion fence is a zone's footprint that every leg keeps the track margin
+    from in plan view: a circle is a sphere's or cylinder's (about the geodetic vertical
+    through the sphere's centre, the cylinder's at the ground), a polygon a prism's (at
+    the ground)."""
+    assert min(fence_gaps(doc, legs, data["origin"]), default=math.inf) >= margin - 0.01
     fence = doc.get("geoFence", {"circles": [], "polygons": []})
     feet = shapely.LineString(legs[:, :2])
     zones = data["nfz"]
@@ -328,7 +331,7 @@ def test_mixed_zone_missions_pass_check_and_an_independent_shapely_check(scene, 
         assert check.exit_code == 0, (check.output, json.dumps(data))
         legs = file_legs(out, suffix, data["origin"])
         if geofence:
-            _check_fence(json.loads(out.read_text()), legs, data)
+            _check_fence(json.loads(out.read_text()), legs, data, TRACK_MARGIN[firmware])
     planar = data["bounds"]["min"][2] == data["bounds"]["max"][2]
     event(f"exit 0: written ({'planar' if planar else '3D'})")
     if _flies_over(legs, data["nfz"]):
