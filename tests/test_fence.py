@@ -18,6 +18,7 @@ from conftest import scene
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from independent import column_at, fence_gaps, file_legs
+from scenes import export_straight, zones_beside_line
 
 from uavplan.cli import main
 from uavplan.mission.build import ExportSettings
@@ -69,31 +70,6 @@ def test_a_smaller_track_margin_fences_them(write_scene, tmp_path):
     assert "not exported" not in run.stderr
 
 
-def many_zones(count: int, seed: int) -> dict:
-    """``count`` zones (cylinders, spheres and prisms of 3-8 vertices) scattered over a
-    600 x 600 m box beside the straight line from start to goal, none within 8 m of it."""
-    rng = np.random.default_rng(seed)
-    start, goal = np.array([10.0, 300.0, 60.0]), np.array([590.0, 300.0, 60.0])
-    zones = []
-    while len(zones) < count:
-        c = rng.uniform([0, 0], [600, 600])
-        r = float(rng.uniform(1.0, 6.0))
-        if abs(c[1] - 300.0) < r + 8.0:
-            continue
-        kind = ("cylinder", "sphere", "prism")[len(zones) % 3]
-        if kind == "cylinder":
-            zones.append({"shape": "cylinder", "center": c.round(2).tolist(), "radius": r})
-        elif kind == "sphere":
-            zones.append({"center": [*c.round(2).tolist(), 20.0], "radius": r})
-        else:
-            n = int(rng.integers(3, 9))
-            angle = 2 * np.pi * (np.arange(n) + 0.3 * rng.random(n)) / n
-            ring = c + r * np.column_stack([np.cos(angle), np.sin(angle)])
-            zones.append({"shape": "prism", "polygon": ring.round(2).tolist()})
-    return scene(bounds={"min": [0, 0, 0], "max": [600, 600, 100]}, start=start.tolist(),
-                 goal=goal.tolist(), nfz=zones)
-
-
 def _plan_distance(zone: dict, line) -> float:
     """Plan-view distance (m) of a zone's footprint from the polyline (shapely)."""
     if zone.get("shape") == "prism":
@@ -115,27 +91,17 @@ def _holds(firmware: str, polygons: list[int], circles: int) -> bool:
     return items <= 70 and 5 + 13 * circles + sum(2 + 8 * n for n in polygons) <= 560
 
 
-def _export_straight(data: dict, firmware: str, out) -> list[str]:
-    """Export the straight start -> goal path as ``out`` (.plan) with --geofence, as
-    `plan` does (without planning); the warnings it prints."""
-    s = with_track_margin(parse_scenario(data), TRACK_MARGIN[firmware])
-    path = np.linspace(s.start, s.goal, 20)
-    exported = export_mission(path, s, ExportSettings(firmware=firmware), geofence=True)
-    write_mission(out, exported.mission, s)
-    return exported.warnings()
-
-
 @pytest.mark.parametrize("firmware, count", [("ardupilot", 64), ("px4", 64),
                                              ("ardupilot", 300), ("px4", 300)])
 def test_the_fence_fits_the_firmware_nearest_zones_first(write_scene, tmp_path, firmware,
                                                          count):
-    data = many_zones(count, seed=count)
+    data = zones_beside_line(count, seed=count)
     if (firmware, count) == ("ardupilot", 64):  # the command line, planned
         out, run = _plan(write_scene, tmp_path, data, "--firmware", firmware)
         warnings = [w.removeprefix("uavplan: warning: ") for w in run.stderr.splitlines()]
     else:
         out = tmp_path / "m.plan"
-        warnings = _export_straight(data, firmware, out)
+        warnings = export_straight(data, firmware, out)
     doc = json.loads(out.read_text())
     polygons, circles = _fence_shapes(doc)
     assert _holds(firmware, polygons, circles) and circles and polygons
