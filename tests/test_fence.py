@@ -9,6 +9,7 @@ through is never excluded. Judged here with shapely and tests/independent.py's g
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,11 +20,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from independent import column_at, fence_gaps, file_legs
 from scenes import export_straight, zones_beside_line
+from upload_support import fence_circles
 
 from uavplan.cli import main
 from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
-from uavplan.mission.formats import write_mission
+from uavplan.mission.formats import read_mission, write_mission
+from uavplan.mission.item import MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
 from uavplan.mission.tracking import with_track_margin
 from uavplan.scenario import parse_scenario
 
@@ -199,3 +202,32 @@ def test_every_fence_keeps_the_margin_and_what_may_be_fenced_is(case, tmp_path_f
     named = [w.split(": ")[-1].split(", ") for w in exported.warnings()
              if w.startswith("fence: not exported")]
     assert sorted(sum(named, [])) == sorted(f"nfz[{i}]" for i in left)
+
+
+def test_check_says_when_a_files_fence_lies_within_the_track_margin(write_scene, tmp_path):
+    """A .plan whose fence an ordinary flight trips (its circle 0.8 m from a leg flown
+    over the low tank), or that is more than the firmware holds, passes `check` with a
+    note naming the fence and the limit; its legs are still judged as before."""
+    out, _ = _plan(write_scene, tmp_path, BESIDE_LINE, "--track-margin", "0.5")
+    mission = read_mission(out)
+    circles = [i for i in mission.fence if i.command == MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION]
+    fence = [replace(item, seq=seq) for seq, item in enumerate(
+        [*mission.fence, *fence_circles(40)])]
+    write_mission(out, replace(mission, fence=fence))
+    polygons, circles_now = _fence_shapes(json.loads(out.read_text()))
+    size = 5 + 13 * circles_now + sum(2 + 8 * n for n in polygons)  # README's encoding
+    run = CliRunner().invoke(main, ["check", str(out), str(write_scene(BESIDE_LINE))])
+    assert run.exit_code == 0, run.output
+    notes = [line for line in run.stdout.splitlines() if line.startswith("note: fence")]
+    (near,) = [n for n in notes if "lies" in n and "circle" in n]  # the low tank's circle
+    oracle = fence_gaps(json.loads(out.read_text()), file_legs(out, ".plan",
+                                                               BESIDE_LINE["origin"]),
+                        BESIDE_LINE["origin"])
+    assert "circle at item" in near and "within the 1.5 m track margin" in near
+    said = float(near.split(" lies ")[1].split(" m ")[0])
+    assert 0.0 <= said - oracle[0] < 0.06  # the oracle: a lower bound within its 0.1 m step
+    assert sum("a leg crosses the circle" in n for n in notes) == sum(g < 0 for g in oracle)
+    assert any("polygon at items 0-3 lies 0.8" in n for n in notes)
+    assert any("holds at most 70 fence items in 560 bytes" in n
+               and f"{len(fence)} items, {size} bytes" in n for n in notes), run.stdout
+    assert len(circles) == 2

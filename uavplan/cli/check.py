@@ -7,10 +7,13 @@ from pathlib import Path
 import click
 
 from ..errors import UnsafeMissionError
+from ..link.storage import FENCE_STORES, fence_shapes
+from ..mission.fence import fence_clearances
 from ..mission.formats import read_mission
+from ..mission.model import Mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
-from ..scenario import load_scenario
+from ..scenario import Scenario, load_scenario
 from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
 
 
@@ -45,7 +48,7 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
                                loader=load_scenario)
     report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
-    for note in report.notes:
+    for note in [*report.notes, *fence_notes(loaded, report, zones, margin)]:
         click.echo(f"note: {note}")
     problems = report.problems()
     for line in problems:
@@ -54,6 +57,27 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
         raise UnsafeMissionError(
             f"{mission}: {len(problems)} unsafe or unverifiable leg(s); first: {problems[0]}"
         )
+
+
+def fence_notes(mission: Mission, report: SafetyReport, scenario: Scenario,
+                margin: float) -> list[str]:
+    """What an ordinary flight or the vehicle would make of the file's fence: each
+    exclusion fence closer to the legs (plan view) than the track margin, and a fence
+    larger than the firmware holds (uavplan.link.storage.FENCE_STORES)."""
+    notes = []
+    for name, gap in fence_clearances(mission.fence, report.route, scenario):
+        if gap < 0:
+            notes.append(f"fence: a leg crosses the {name} in plan view: with the fence"
+                         " enabled the vehicle breaches it on this mission")
+        elif gap < margin:
+            notes.append(f"fence: the {name} lies {gap:.2f} m from the legs in plan view,"
+                         f" within the {margin:g} m track margin: an ordinary flight may"
+                         " trip it and its action")
+    store = FENCE_STORES.get(mission.firmware)
+    if store is not None and not store.holds(*fence_shapes(mission.fence)):
+        notes.append(f"fence: {store.usage(mission.fence)}, and {store.name} holds"
+                     f" {store.limit()}: it refuses this fence")
+    return notes
 
 
 def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0.0) -> str:

@@ -25,6 +25,7 @@ import numpy as np
 from ..geodesy import geodetic2local, local2geodetic
 from ..link.storage import FenceStore
 from ..scenario import Scenario
+from ..zones import Cylinders, Prisms, Spheres, Zones
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
@@ -139,3 +140,49 @@ def _zone_fences(scenario: Scenario) -> dict[int, list[dict]]:
             out[int(zone)] = [dict(command=MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
                                    param1=float(radius), lat=lat, lon=lon)]
     return out
+
+
+def fence_clearances(fence: list[MissionItem], route: FlownRoute,
+                     scenario: Scenario) -> list[tuple[str, float]]:
+    """Each exclusion circle's and polygon's least plan-view distance (m) from the legs
+    of ``route``, less :func:`column_lean` (negative: a leg crosses its column), named
+    by its first item: ``("circle at item 6", 0.29)``. Inclusion fences are left alone."""
+    circles: list[tuple[int, MissionItem]] = []
+    polygons: list[tuple[int, list[MissionItem]]] = []
+    k = 0
+    while k < len(fence):
+        item = fence[k]
+        if item.command == MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION:
+            circles.append((k, item))
+        elif item.command == _VERTEX:
+            n = max(1, int(item.param1))
+            polygons.append((k, fence[k:k + n]))
+            k += n
+            continue
+        k += 1
+    if len(route.points) < 2 or not (circles or polygons):
+        return []
+
+    def ground(items: list[MissionItem]) -> np.ndarray:
+        where = np.array([[i.lat, i.lon, scenario.origin.alt] for i in items])
+        return geodetic2local(where, scenario.origin)[:, :2]
+
+    rings = []
+    for _, vertices in polygons:
+        ring = ground(vertices)
+        x, y = ring.T
+        rings.append(ring if np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) >= 0
+                     else ring[::-1])  # counter-clockwise, as Prisms hold them
+    nc, npoly = len(circles), len(polygons)
+    zones = Zones(
+        Spheres.empty(),
+        Cylinders(np.arange(nc), ground([c for _, c in circles]).reshape(-1, 2),
+                  np.array([c.param1 for _, c in circles], float), np.zeros(nc),
+                  np.full(nc, np.inf)),
+        Prisms.from_polygons(np.arange(nc, nc + npoly), rings, np.zeros(npoly),
+                             np.full(npoly, np.inf)))
+    gaps = zones.footprint_gap(route.points[:-1], route.points[1:]).min(axis=0)
+    gaps -= column_lean(route.points, scenario)
+    names = [f"circle at item {k}" for k, _ in circles]
+    names += [f"polygon at items {k}-{k + len(v) - 1}" for k, v in polygons]
+    return list(zip(names, gaps.tolist(), strict=True))
