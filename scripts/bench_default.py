@@ -3,7 +3,7 @@
     OPENBLAS_NUM_THREADS=1 python scripts/bench_default.py [--seeds 10] [--no-ompl]
 
 Per case and seed: the default plan's length (planar: over the exact optimum of
-:func:`uavplan.exact.planar_optimum`, zones + clearance), feasibility and in-process wall
+:func:`uavplan.planning.exact.planar_optimum`, zones + clearance), feasibility and in-process wall
 time; in 3D, OMPL BIT* (the bench extra) given the same wall time on that seed. Then the
 whole-process time of ``uavplan plan`` on case 10 and missions/irchel-park.json (median
 of 5). Prints Markdown tables.
@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from uavplan.auto import plan
 from uavplan.bench.peers import BITSTAR_AT_AUTO, run_peer
 from uavplan.bench.runner import Case, RunSpec
-from uavplan.exact import planar_optimum
-from uavplan.scenario import load_scenario
+from uavplan.planning.auto import plan
+from uavplan.planning.exact import planar_optimum
+from uavplan.world.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

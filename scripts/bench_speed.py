@@ -4,13 +4,13 @@ planner, and scaling in NFZ.
 Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
 
 1. Case 10 of the paper (200 particles x 150 iterations, 40 NFZ, planar):
-   * ``uavplan kernel``: a full n-PSO :func:`uavplan.planner.plan` (whole swarm as arrays);
+   * ``uavplan kernel``: a full n-PSO :func:`uavplan.planning.planner.plan` (whole swarm as arrays);
    * ``per-particle loop``: the same n-PSO loop, but each evaluation fits
      ``scipy.interpolate.splprep(s=0.2)`` through each particle's nodes, samples
      it and computes the same cost (length + depth penalty on exact segment
      distances) particle by particle, as a straightforward Python port of the
      paper would;
-   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planner.PathProblem`;
+   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planning.planner.PathProblem`;
    * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core, and the
      default planner (``auto``).
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
@@ -51,12 +51,12 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import splev, splprep
 
-from uavplan.cost import segment_squared_distances
 from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
-from uavplan.planner import DEFAULT_HANDLES, build_problem, default_samples, plan
-from uavplan.pso import VARIANTS, optimise
-from uavplan.scenario import Scenario, load_scenario, parse_scenario
+from uavplan.planning.cost import segment_squared_distances
+from uavplan.planning.planner import DEFAULT_HANDLES, build_problem, default_samples, plan
+from uavplan.planning.pso import VARIANTS, optimise
+from uavplan.world.scenario import Scenario, load_scenario, parse_scenario
 
 CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"
 REPEATS = 3  # the fast timings are the best of this many runs

@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # test doubles
 
 from fault_injection import climbing_mission
+from sim_vehicle import SimVehicle
 
 from uavplan.link.deadline import Deadline
-from uavplan.link.sim_vehicle import SimVehicle
 from uavplan.link.upload import VIAS, open_vehicle, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.link.verify import verify_items

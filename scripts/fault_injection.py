@@ -1,7 +1,7 @@
 """Fault injection: upload missions through a lossy, duplicating, reordering relay.
 
-The vehicle is MAVSDK's MissionRawServer (``uavplan.link.sim_vehicle``) on
-127.0.0.1; between it and ``upload_mission`` sits ``uavplan.link.relay.UdpRelay``
+The vehicle is MAVSDK's MissionRawServer (``sim_vehicle``) on
+127.0.0.1; between it and ``upload_mission`` sits ``relay.UdpRelay``
 with the same seeded faults each way. Every trial that ``upload_mission`` reports
 as verified is checked twice more, independently of it: against the last mission
 the server reported receiving, and against a download over a clean link. A
@@ -19,10 +19,14 @@ import argparse
 import statistics
 import sys
 import time
+from pathlib import Path
 
-from uavplan.errors import LinkTimeoutError, UavplanError
-from uavplan.link.relay import Faults, UdpRelay
-from uavplan.link.sim_vehicle import SimVehicle
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # test doubles
+
+from relay import Faults, UdpRelay
+from sim_vehicle import SimVehicle
+
+from uavplan.core.errors import LinkTimeoutError, UavplanError
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.mission.item import (

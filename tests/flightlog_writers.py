@@ -1,4 +1,4 @@
-"""Test-only writers of the three flight-log formats ``uavplan.flightlog`` reads.
+"""Test-only writers of the three flight-log formats ``uavplan.flight.logs`` reads.
 
 - ``.tlog``: each record is the big-endian µs UNIX time it was received and the
   MAVLink packet, exactly as MAVProxy writes it (``struct.pack('>Q', usec) +
@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uavplan.geodesy import local2geodetic
-from uavplan.scenario import Origin
+from uavplan.world.geodesy import local2geodetic
+from uavplan.world.scenario import Origin
 
 BOOT_UNIX = 1_760_000_000.0  # s: the UNIX time the simulated autopilot booted
 
@@ -138,7 +138,7 @@ def fixture_flight(name: str) -> np.ndarray:
     """The flight of fixture ``name`` (see :data:`FIXTURES`)."""
     from uavplan.mission.formats import read_mission
     from uavplan.mission.safety import flown_route
-    from uavplan.scenario import load_scenario
+    from uavplan.world.scenario import load_scenario
 
     scenario = load_scenario(ROOT / "missions" / "irchel-park.json")
     route = FIXTURES[name]

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field, replace
 
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
+from sim_vehicle import free_udp_port  # noqa: E402
 
-from uavplan.link.sim_vehicle import free_udp_port  # noqa: E402
 from uavplan.mission.item import MissionItem  # noqa: E402
 
 mavutil.set_dialect("common")

@@ -16,7 +16,7 @@ from geographiclib.geodesic import Geodesic
 from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan.cli import main
-from uavplan.scenario import load_scenario
+from uavplan.world.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "missions" / "irchel-airspace.json"

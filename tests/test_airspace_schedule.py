@@ -16,10 +16,10 @@ import pytest
 from click.testing import CliRunner
 from conftest import scene
 
-from uavplan.airspace import parse_time, read_airspace, select
 from uavplan.cli import main
-from uavplan.errors import ScenarioError
-from uavplan.scenario import Origin
+from uavplan.core.errors import ScenarioError
+from uavplan.world.scenario import Origin
+from uavplan.world.zonefiles import parse_time, read_airspace, select
 
 ROOT = Path(__file__).resolve().parents[1]
 ORIGIN = Origin(47.397742, 8.545594, 488.0)

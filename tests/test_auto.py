@@ -10,15 +10,15 @@ import pytest
 from click.testing import CliRunner
 from conftest import scene, walled_scene
 
-import uavplan.auto as auto
+import uavplan.planning.auto as auto
 from uavplan.cli import main
-from uavplan.cruise import CruiseRoute
-from uavplan.exact import planar_optimum
-from uavplan.flyable import polyline_clearance, required_clearance
 from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
-from uavplan.planner import plan
-from uavplan.scenario import parse_scenario
+from uavplan.planning.cruise import CruiseRoute
+from uavplan.planning.exact import planar_optimum
+from uavplan.planning.flyable import polyline_clearance, required_clearance
+from uavplan.planning.planner import plan
+from uavplan.world.scenario import parse_scenario
 
 NO_ROUTE = CruiseRoute(None, float("inf"), None, False, 0)
 PLANAR = scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]}, start=[5, 5, 15],
@@ -73,7 +73,7 @@ def test_3d_without_an_exact_route_takes_the_lattice_route(monkeypatch):
 
 
 def test_3d_without_exact_or_lattice_route_falls_back_to_npso_restarts(monkeypatch):
-    import uavplan.lattice as lattice
+    import uavplan.planning.lattice as lattice
 
     monkeypatch.setattr(auto, "best_plane_route", lambda *args: None)
     monkeypatch.setattr(auto, "cruise_route", lambda *args, **kwargs: NO_ROUTE)

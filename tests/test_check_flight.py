@@ -32,9 +32,9 @@ from flightlog_writers import (
 from independent import point_segment_distance
 
 from uavplan.cli import main
-from uavplan.flightlog import DATAFLASH, TLOG, ULOG, read_track
-from uavplan.scenario import Origin, parse_scenario
-from uavplan.track_check import check_track
+from uavplan.flight.judge import check_track
+from uavplan.flight.logs import DATAFLASH, TLOG, ULOG, read_track
+from uavplan.world.scenario import Origin, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"

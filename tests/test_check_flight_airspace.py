@@ -17,8 +17,8 @@ from conftest import scene
 from flightlog_writers import fly, write_tlog
 
 from uavplan.cli import main
-from uavplan.geodesy import local2geodetic
-from uavplan.scenario import Origin
+from uavplan.world.geodesy import local2geodetic
+from uavplan.world.scenario import Origin
 
 ORIGIN = Origin(47.397742, 8.545594, 488.0)  # conftest's scene
 ROUTE = [[5, 5, 0], [5, 5, 10], [5, 90, 10], [95, 90, 10], [95, 90, 0]]  # clear of nfz[0]

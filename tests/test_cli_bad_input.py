@@ -15,8 +15,8 @@ from click.testing import CliRunner
 from conftest import scene
 
 from uavplan.cli import main
-from uavplan.errors import OutputError
-from uavplan.fileio import check_writable, write_atomic
+from uavplan.core.errors import OutputError
+from uavplan.core.fileio import check_writable, write_atomic
 
 
 def _run(*args):
@@ -204,7 +204,7 @@ def test_library_warnings_do_not_reach_stderr(monkeypatch, tmp_path):
     import warnings
 
     import uavplan.cli.check as check_cli
-    from uavplan.errors import ScenarioError
+    from uavplan.core.errors import ScenarioError
 
     def warn_then_fail(path, **_options):
         warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)

@@ -12,8 +12,8 @@ from conftest import scene
 from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan.cli import main
-from uavplan.geodesy import local2geodetic
-from uavplan.scenario import load_scenario
+from uavplan.world.geodesy import local2geodetic
+from uavplan.world.scenario import load_scenario
 
 ZONES = [{"center": [50, 50, 15], "radius": 12}, {"center": [30, 70, 20], "radius": 8}]
 # the vertical climb from home to the start passes through this zone

@@ -32,7 +32,7 @@ def test_cli_entry_imports_no_numpy_scipy_or_pymavlink():
 def test_commands_that_do_not_plan_do_not_import_scipy(command):
     modules = _imported_after(f"import uavplan, uavplan.cli.{command}")
     assert "scipy" not in modules
-    assert "uavplan.planner" not in modules
+    assert "uavplan.planning.planner" not in modules
 
 
 def test_plan_command_module_defers_the_planner_to_the_run():

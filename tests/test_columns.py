@@ -1,5 +1,5 @@
-"""Zones in plan view (uavplan/columns.py) and routes over altitude profiles
-(uavplan/cruise.py): the prism covers hold their polygons (shapely decides), a point
+"""Zones in plan view (uavplan/planning/columns.py) and routes over altitude profiles
+(uavplan/planning/cruise.py): the prism covers hold their polygons (shapely decides), a point
 outside every disc for its band clears every zone (exact 3D distances decide), the
 discs are tight for cylinders and spheres, and profile routes keep the clearance, climb
 no steeper than the profile's slope and are found among thousands of zones."""
@@ -16,9 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import parse_scenario
-from uavplan.columns import EXACT_VERTICES, Columns
-from uavplan.cruise import CLIMB_SLOPE, cruise_levels, cruise_route
-from uavplan.planner import plan
+from uavplan.planning.columns import EXACT_VERTICES, Columns
+from uavplan.planning.cruise import CLIMB_SLOPE, cruise_levels, cruise_route
+from uavplan.planning.planner import plan
 
 
 def _polygon(rng, kind: str) -> np.ndarray:

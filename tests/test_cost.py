@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from uavplan.cost import (
+from uavplan.planning.cost import (
     SwarmCost,
     path_lengths,
     segment_squared_distances,

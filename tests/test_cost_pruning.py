@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uavplan.cost import SwarmCost, segment_squared_distances
+from uavplan.planning.cost import SwarmCost, segment_squared_distances
 
 
 def _brute_force(cost: SwarmCost, paths: np.ndarray) -> np.ndarray:

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uavplan.cost import SolidCost, solid_costs
-from uavplan.zones import Cylinders, Prisms, Spheres, Zones
+from uavplan.planning.cost import SolidCost, solid_costs
+from uavplan.world.zones import Cylinders, Prisms, Spheres, Zones
 
 
 def _zones(rng, count: int, side: float) -> Zones:

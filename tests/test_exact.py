@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from conftest import scene
 
-from uavplan import exact
-from uavplan.exact import planar_optimum, shortest_route
-from uavplan.flyable import polyline_clearance
-from uavplan.scenario import parse_scenario
+from uavplan.planning import exact
+from uavplan.planning.exact import planar_optimum, shortest_route
+from uavplan.planning.flyable import polyline_clearance
+from uavplan.world.scenario import parse_scenario
 
 
 def one_disc(d: float, r: float) -> float:

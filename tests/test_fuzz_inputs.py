@@ -31,7 +31,7 @@ from click.testing import CliRunner
 import uavplan.cli
 import uavplan.cli.upload as upload_cli
 from uavplan.cli import main
-from uavplan.errors import LinkTimeoutError
+from uavplan.core.errors import LinkTimeoutError
 from uavplan.mission.formats import MissionFileError, read_mission
 
 SEED = 2026

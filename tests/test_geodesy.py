@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from geographiclib.geodesic import Geodesic
 
-from uavplan.geodesy import geodetic2local, local2geodetic
-from uavplan.scenario import Origin
+from uavplan.world.geodesy import geodetic2local, local2geodetic
+from uavplan.world.scenario import Origin
 
 ORIGINS = [Origin(47.397742, 8.545594, 488.0), Origin(-35.363261, 149.165230, 584.0),
            Origin(69.5, -20.0, 10.0)]

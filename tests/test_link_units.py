@@ -9,7 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 from upload_support import HOME, waypoints
 
-from uavplan.errors import InputError, VerificationError
+from uavplan.core.errors import InputError, VerificationError
 from uavplan.link.protocol import result_name
 from uavplan.link.signing import read_signing_key
 from uavplan.link.url import parse_url

@@ -17,15 +17,15 @@ from scenes import random_scene
 
 from uavplan import parse_scenario, plan
 from uavplan.cli import main
-from uavplan.errors import InputError, UnsafeMissionError
-from uavplan.flyable import BlockedColumnError
-from uavplan.geodesy import local2geodetic
+from uavplan.core.errors import InputError, UnsafeMissionError
 from uavplan.mission.build import ExportSettings, build_mission
 from uavplan.mission.export import export_mission
 from uavplan.mission.fence import cylinder_entered
 from uavplan.mission.formats import write_mission
 from uavplan.mission.item import MissionItem, deg_to_e7
 from uavplan.mission.safety import HARMLESS_COMMANDS, assess, ensure_safe, flown_route
+from uavplan.planning.flyable import BlockedColumnError
+from uavplan.world.geodesy import local2geodetic
 
 ROOT = Path(__file__).resolve().parent.parent
 UNSEEN_SEEDS = range(100, 108)
@@ -264,7 +264,7 @@ def test_zones_on_the_climb_or_descent_are_refused_before_planning(start, goal, 
     monkeypatch.chdir(tmp_path)
     data = scene(start=start, goal=goal, nfz=[zone])
     s = parse_scenario(data)
-    monkeypatch.setattr("uavplan.planner.optimise", _must_not_run)
+    monkeypatch.setattr("uavplan.planning.planner.optimise", _must_not_run)
     with pytest.raises(BlockedColumnError, match=re.escape(f"nfz[0] blocks {blocked}")) as caught:
         plan(s)
     assert caught.value.exit_code == 2
@@ -417,9 +417,9 @@ def test_a_fence_column_leaning_onto_a_high_leg_is_left_out(offset, fenced):
     """40 km from the origin the autopilot's fence column (the geodetic vertical over
     the footprint) leans about 6 mrad from local z: 0.5 m at 80 m up, so a leg passing
     0.3 m beside the footprint there would be inside the column the vehicle enforces."""
-    from uavplan.geodesy import geodetic2local, local2geodetic
     from uavplan.mission.fence import column_lean
     from uavplan.mission.safety import FlownRoute
+    from uavplan.world.geodesy import geodetic2local, local2geodetic
 
     base = np.array([offset, 0.0, 0.0])
     s = parse_scenario(scene(bounds={"min": (base - [0, 50, 0]).tolist(),

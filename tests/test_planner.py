@@ -7,13 +7,19 @@ import pytest
 from conftest import scene, walled_scene
 from scenes import random_scene
 
-from uavplan import parse_scenario, planner
-from uavplan.cost import segment_squared_distances
-from uavplan.errors import InputError
-from uavplan.flyable import ROUNDING_MARGIN
-from uavplan.planner import DEFAULT_HANDLES, OUTPUT_SPACING, PLANNING_MARGIN, default_samples
-from uavplan.pso import SwarmResult
-from uavplan.scenario import PSO_ALGORITHMS as ALGORITHMS  # the paper's variants
+from uavplan import parse_scenario
+from uavplan.core.errors import InputError
+from uavplan.planning import planner
+from uavplan.planning.cost import segment_squared_distances
+from uavplan.planning.flyable import ROUNDING_MARGIN
+from uavplan.planning.planner import (
+    DEFAULT_HANDLES,
+    OUTPUT_SPACING,
+    PLANNING_MARGIN,
+    default_samples,
+)
+from uavplan.planning.pso import SwarmResult
+from uavplan.world.scenario import PSO_ALGORITHMS as ALGORITHMS  # the paper's variants
 
 EASY = scene(
     nfz=[{"center": [30, 70, 20], "radius": 10}, {"center": [70, 30, 20], "radius": 10}],

@@ -33,8 +33,8 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from independent import enu, file_legs, point_segment_distance
 
-from uavplan import auto
 from uavplan.cli import main
+from uavplan.planning import auto
 
 ORIGIN = {"lat": 47.397742, "lon": 8.545594, "alt": 488.0}
 TRACK_MARGIN = {"ardupilot": 1.5, "px4": 2.0}  # README "Track margin", the defaults

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from uavplan.pso import (
+from uavplan.planning.pso import (
     VARIANTS,
     ConstrictionVelocity,
     DynamicNeighbourhood,

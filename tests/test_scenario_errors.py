@@ -161,7 +161,7 @@ def test_unknown_output_extension_exits_2(write_scene, tmp_path):
 
 def test_python_callers_huge_integers_are_a_scenario_error_not_overflow():
     from uavplan import parse_scenario
-    from uavplan.errors import ScenarioError
+    from uavplan.core.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"start\[0\]: a 401-digit integer is far out"):
         parse_scenario(_set(["start"], [10**400, 5, 10]))

@@ -17,7 +17,8 @@ import sitl
 from upload_support import mission as model_mission
 from upload_support import rally_points, uavplan, waypoints
 
-from uavplan.flightlog import read_track
+from uavplan.flight.judge import check_track
+from uavplan.flight.logs import read_track
 from uavplan.link.storage import differences
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
@@ -32,8 +33,7 @@ from uavplan.mission.item import (
     MAV_MISSION_TYPE_RALLY,
 )
 from uavplan.mission.safety import flown_route
-from uavplan.scenario import load_scenario
-from uavplan.track_check import check_track
+from uavplan.world.scenario import load_scenario
 
 pytestmark = [
     pytest.mark.sitl,

@@ -1,4 +1,4 @@
-"""Pulling routes taut (uavplan/taut.py): never longer, never closer than asked to any
+"""Pulling routes taut (uavplan/planning/taut.py): never longer, never closer than asked to any
 zone (exact distances, and an independent sampled check with shapely), same ends,
 inside the bounds; and it takes back the room a prism's covering circle kept."""
 
@@ -11,14 +11,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import parse_scenario
-from uavplan.columns import Columns
-from uavplan.cruise import cruise_route
-from uavplan.planner import plan
-from uavplan.taut import tighten
+from uavplan.planning.columns import Columns
+from uavplan.planning.cruise import cruise_route
+from uavplan.planning.planner import plan
+from uavplan.planning.taut import tighten
 
 CORNERS = np.array([[40, 30], [65, 35], [60, 70], [35, 60]], float)
 # the quadrilateral with 3 more vertices on each edge, pushed 0.2 m out: 16 vertices, so
-# the route search covers it by a circle (uavplan.columns.EXACT_VERTICES)
+# the route search covers it by a circle (uavplan.planning.columns.EXACT_VERTICES)
 QUAD = [list(p + 0.2 * np.array([q[1] - p[1], p[0] - q[0]]) / np.hypot(*(q - p)) * (k > 0)
              + k / 4 * (q - p))
         for p, q in zip(CORNERS, np.roll(CORNERS, -1, axis=0), strict=True) for k in range(4)]

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
+from relay import UdpRelay
 from scripted_vehicle import Script, ScriptedVehicle
+from sim_vehicle import SimVehicle, free_udp_port
 from upload_support import error_line, mission, start_up_seconds, uavplan, uavplan_here
 
-from uavplan.link.relay import UdpRelay
-from uavplan.link.sim_vehicle import SimVehicle, free_udp_port
 from uavplan.mission.formats import write_mission
 
 

@@ -7,11 +7,11 @@ same experiment with 100-item missions and more trials.
 from __future__ import annotations
 
 import pytest
+from relay import Faults, UdpRelay
+from sim_vehicle import SimVehicle
 from upload_support import mission, same_items
 
-from uavplan.errors import UavplanError
-from uavplan.link.relay import Faults, UdpRelay
-from uavplan.link.sim_vehicle import SimVehicle
+from uavplan.core.errors import UavplanError
 from uavplan.link.upload import upload_mission
 from uavplan.link.url import parse_url
 from uavplan.mission.item import MAV_MISSION_TYPE_MISSION

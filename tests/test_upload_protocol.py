@@ -6,13 +6,13 @@ import time
 
 import pytest
 from scripted_vehicle import Script, ScriptedVehicle, mavlink
+from sim_vehicle import free_udp_port
 from upload_support import HOME, mission, same_items
 
-from uavplan.errors import LinkTimeoutError, VehicleRejectedError, VerificationError
+from uavplan.core.errors import LinkTimeoutError, VehicleRejectedError, VerificationError
 from uavplan.link.connection import MavlinkLink
 from uavplan.link.deadline import Deadline
 from uavplan.link.protocol import MissionProtocol
-from uavplan.link.sim_vehicle import free_udp_port
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.mission.item import (

@@ -10,9 +10,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from sim_vehicle import SimVehicle
 from upload_support import HOME, error_line, mission, same_items, uavplan, uavplan_here
 
-from uavplan.link.sim_vehicle import SimVehicle
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.mission.formats import read_mission, write_mission

@@ -11,15 +11,15 @@ import pytest
 from click.testing import CliRunner
 from conftest import scene
 
-from uavplan.airspace import read_airspace, zone_name
 from uavplan.cli import main
-from uavplan.errors import ScenarioError
-from uavplan.geodesy import local2geodetic
+from uavplan.core.errors import ScenarioError
 from uavplan.mission.build import ExportSettings, build_mission
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import geojson
 from uavplan.mission.safety import ensure_safe
-from uavplan.scenario import MAX_ZONE_NAME, Origin, load_scenario, parse_scenario, zone_label
+from uavplan.world.geodesy import local2geodetic
+from uavplan.world.scenario import MAX_ZONE_NAME, Origin, load_scenario, parse_scenario, zone_label
+from uavplan.world.zonefiles import read_airspace, zone_name
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "golden"

@@ -15,14 +15,14 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan import parse_scenario
 from uavplan.cli import main
-from uavplan.errors import ScenarioError
-from uavplan.geodesy import geodetic2local
+from uavplan.core.errors import ScenarioError
 from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.safety import flown_route
-from uavplan.planner import plan
-from uavplan.zones import Cylinders, Prisms
+from uavplan.planning.planner import plan
+from uavplan.world.geodesy import geodetic2local
+from uavplan.world.zones import Cylinders, Prisms
 
 RNG_SEED = 11
 

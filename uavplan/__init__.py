@@ -11,12 +11,13 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .planner import PlanResult, plan
-    from .scenario import Scenario, load_scenario, parse_scenario
+    from .planning.planner import PlanResult, plan
+    from .world.scenario import Scenario, load_scenario, parse_scenario
 
 _HOMES = {
-    "PlanResult": "planner", "plan": "planner",
-    "Scenario": "scenario", "load_scenario": "scenario", "parse_scenario": "scenario",
+    "PlanResult": "planning.planner", "plan": "planning.planner",
+    "Scenario": "world.scenario", "load_scenario": "world.scenario",
+    "parse_scenario": "world.scenario",
 }
 
 __all__ = ["PlanResult", "Scenario", "load_scenario", "parse_scenario", "plan"]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenario import load_scenario
+from ..world.scenario import load_scenario
 from .report import LABELS
 from .stats import Record, group
 

@@ -57,7 +57,7 @@ def _preamble(meta: dict[str, Any]) -> list[str]:
         f" {meta['jobs']} parallel jobs, {meta['elapsed']:.0f} s wall time for this invocation"
         f" (sum of run times {meta['run_time']:.0f} s).",
         f"- Machine: {meta['machine']}. Versions: {meta['versions']}.",
-        "- Cost F = path length + NFZ penalty (uavplan.cost), metres, best over the run,"
+        "- Cost F = path length + NFZ penalty (uavplan.planning.cost), metres, best over the run,"
         " on the swarm's M samples. Wall time per run includes building the cost and the"
         " final smoothing.",
         "- Diversity is eq. 14 in decision space (handle coordinates, metres):"
@@ -224,7 +224,7 @@ def _peer_table(groups, names, label, algorithms) -> list[str]:
 
 def _gap_table(groups, names, label, dims) -> list[str]:
     """The default pipeline's optimality gap: median length over the exact planar optimum
-    (uavplan.exact, zones + clearance) and over OMPL BIT* given auto's wall time."""
+    (uavplan.planning.exact, zones + clearance) and over OMPL BIT* given auto's wall time."""
     head = [
         f"## Default pipeline (auto): optimality gap ({label})", "",
         "Median path length over feasible runs. *optimum*: the exact shortest path of the"

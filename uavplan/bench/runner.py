@@ -23,16 +23,17 @@ from typing import Any
 
 import numpy as np
 
-from ..fileio import write_atomic
-from ..jsonfields import json_text
-from ..planner import plan
-from ..scenario import Scenario, load_scenario
+from ..core.fileio import write_atomic
+from ..core.jsonfields import json_text
+from ..planning.planner import plan
+from ..world.scenario import Scenario, load_scenario
 
 BENCH_VERSION = 2  # bump when a run's meaning changes, to invalidate caches (2: optimum)
 SWARMS = ("cpso", "wpso", "npso")
-AUTO = "auto"  # the default pipeline (uavplan.auto)
-RESULT_MODULES = ("scenario.py", "spline.py", "cost.py", "pso.py", "planner.py", "bench/peers.py",
-                  "auto.py", "exact.py", "lattice.py", "result.py")
+AUTO = "auto"  # the default pipeline (uavplan.planning.auto)
+RESULT_MODULES = ("world/scenario.py", "planning/spline.py", "planning/cost.py", "planning/pso.py",
+                  "planning/planner.py", "bench/peers.py", "planning/auto.py", "planning/exact.py",
+                  "planning/lattice.py", "planning/result.py")
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 PATH_POINTS = 200  # points of each run's path kept for the figures
 
@@ -117,10 +118,10 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 def planar_optimum_length(scenario: Scenario) -> float:
     """Exact shortest feasible length (m) of a planar case: zones + clearance, no margin
-    (:func:`uavplan.exact.planar_optimum`); NaN for 3D or when no path exists."""
+    (:func:`uavplan.planning.exact.planar_optimum`); NaN for 3D or when no path exists."""
     if not scenario.planar:
         return float("nan")
-    from ..exact import planar_optimum
+    from ..planning.exact import planar_optimum
 
     route = planar_optimum(scenario)
     return float("nan") if route is None else route.length
@@ -227,7 +228,7 @@ def _swarm_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
 
 
 def _auto_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
-    from ..auto import plan as auto_plan
+    from ..planning.auto import plan as auto_plan
 
     result = auto_plan(scenario, algorithm=AUTO, seed=spec.seed)
     nan = float("nan")

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import click
 
-from ..errors import InputError
-from ..fileio import write_atomic
-from ..scenario import PLANNER_LIMITS
+from ..core.errors import InputError
+from ..core.fileio import write_atomic
+from ..world.scenario import PLANNER_LIMITS
 from .common import progress_bar, report_errors
 
 CSV_FIELDS = ("case", "dims", "algorithm", "seed", "particles", "iterations", "cost", "length",

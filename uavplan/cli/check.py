@@ -6,11 +6,11 @@ from pathlib import Path
 
 import click
 
-from ..errors import UnsafeMissionError
+from ..core.errors import UnsafeMissionError
 from ..mission.formats import read_mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
-from ..scenario import load_scenario
+from ..world.scenario import load_scenario
 from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
 
 

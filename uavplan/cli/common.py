@@ -12,7 +12,7 @@ from typing import Any
 
 import click
 
-from ..errors import UavplanError
+from ..core.errors import UavplanError
 
 
 def report_errors(command: Callable[..., Any]) -> Callable[..., Any]:
@@ -87,13 +87,13 @@ def airspace_options(command):
 def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
                        loader: Callable[..., Any] | None = None):
     """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
-    :func:`uavplan.scenario.load_scenario`); prints their summary."""
+    :func:`uavplan.world.scenario.load_scenario`); prints their summary."""
     if loader is None:
-        from ..scenario import load_scenario as loader
+        from ..world.scenario import load_scenario as loader
 
     at = None
     if at_time is not None:
-        from ..airspace import parse_time
+        from ..world.zonefiles import parse_time
 
         at = parse_time(at_time)
     loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction))

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from ..errors import InputError
-from ..fileio import check_writable
+from ..core.errors import InputError
+from ..core.fileio import check_writable
 from ..link.upload import download_mission
 from ..link.url import parse_url
 from ..mission.formats import READABLE_SUFFIXES, write_mission

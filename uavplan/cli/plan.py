@@ -8,17 +8,17 @@ from pathlib import Path
 import click
 from click.core import ParameterSource
 
-from ..errors import InputError, NoFeasiblePathError
-from ..fileio import check_writable, write_atomic
-from ..flyable import ROUNDING_MARGIN
-from ..jsonfields import json_text
+from ..core.errors import InputError, NoFeasiblePathError
+from ..core.fileio import check_writable, write_atomic
+from ..core.jsonfields import json_text
 from ..link.url import parse_url
 from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
-from ..plot import pyplot, save_plan_figure
-from ..scenario import (
+from ..planning.flyable import ROUNDING_MARGIN
+from ..view.plot import pyplot, save_plan_figure
+from ..world.scenario import (
     ALGORITHMS,
     MAX_LENGTH,
     MAX_SEED,
@@ -138,9 +138,9 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     # The planner (scipy.interpolate, ~0.4 s) is imported here, not at start-up, and
     # before plan() starts its clock: the reported time is planning only.
     if (algorithm or loaded.planner.algorithm) == "auto":
-        from ..auto import plan  # no swarm, no scipy.interpolate: faster start
+        from ..planning.auto import plan  # no swarm, no scipy.interpolate: faster start
     else:
-        from ..planner import plan
+        from ..planning.planner import plan
 
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import InputError
+from ..core.errors import InputError
 from ..link.signing import read_signing_key
 from ..link.upload import DEFAULT_ATTEMPTS, DEFAULT_TIMEOUT, VIAS, upload_mission
 from ..link.url import MAX_BAUD, LinkUrl, parse_url

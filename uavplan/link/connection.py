@@ -11,7 +11,7 @@ import os
 import time
 from typing import Any, NoReturn
 
-from ..errors import InputError, LinkTimeoutError
+from ..core.errors import InputError, LinkTimeoutError
 from .deadline import Deadline
 from .url import LinkUrl
 from .wire import autopilot_from_heartbeat

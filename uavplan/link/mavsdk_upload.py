@@ -28,7 +28,7 @@ from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
 from mavsdk.plugins.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
 
-from ..errors import InputError, LinkTimeoutError, VehicleRejectedError
+from ..core.errors import InputError, LinkTimeoutError, VehicleRejectedError
 from ..mission.item import (
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,

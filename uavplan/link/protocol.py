@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from typing import Any
 
-from ..errors import LinkTimeoutError, VehicleRejectedError
+from ..core.errors import LinkTimeoutError, VehicleRejectedError
 from ..mission.item import (
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from ..errors import InputError, LinkTimeoutError, VerificationError
+from ..core.errors import InputError, LinkTimeoutError, VerificationError
 from ..mission.item import (
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,

@@ -7,7 +7,7 @@ autopilot's rounding, params within float32 precision, NaN equal to NaN.
 
 from __future__ import annotations
 
-from ..errors import VerificationError
+from ..core.errors import VerificationError
 from ..mission.item import MissionItem
 from .storage import differences
 

@@ -3,7 +3,7 @@
 Conventions:
 
 * **Home** is the start's ground point: where the geodetic vertical through the
-  start meets the scenario's z = 0 plane (:func:`uavplan.flyable.home_point`; within
+  start meets the scenario's z = 0 plane (:func:`uavplan.planning.flyable.home_point`; within
   a millimetre of local ``(start.x, start.y, 0)`` near the origin). Its geodetic
   position comes from pymap3d; ``Home.alt`` is that point's altitude. The takeoff
   item, at the start's latitude and longitude, then sits exactly above home.
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..flyable import ROUNDING_MARGIN, home_point
-from ..geodesy import local2geodetic
-from ..scenario import Scenario
+from ..core.errors import InputError
+from ..planning.flyable import ROUNDING_MARGIN, home_point
+from ..world.geodesy import local2geodetic
+from ..world.scenario import Scenario
 from .item import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_LAND,

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scenario import Scenario
+from ..world.scenario import Scenario
 from .build import ExportSettings, build_mission
 from .fence import exclusion_fence
 from .item import MAV_CMD_NAV_WAYPOINT

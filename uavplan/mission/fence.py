@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geodesy import geodetic2local, local2geodetic
-from ..scenario import Scenario
+from ..world.geodesy import geodetic2local, local2geodetic
+from ..world.scenario import Scenario
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,

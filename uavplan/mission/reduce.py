@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import UnsafeMissionError
-from ..scenario import Scenario
+from ..core.errors import UnsafeMissionError
+from ..world.scenario import Scenario
 
 _BLOCK = 256  # chords judged per matrix product
 _BOUNDS_SLACK = 1e-6  # m, the planner's own feasibility slack

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from ..errors import InputError, UnsafeMissionError
-from ..geodesy import geodetic2local
-from ..scenario import Scenario, zone_label
+from ..core.errors import InputError, UnsafeMissionError
+from ..world.geodesy import geodetic2local
+from ..world.scenario import Scenario, zone_label
 from .item import (
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LAST,

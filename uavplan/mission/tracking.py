@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ..errors import InputError
-from ..scenario import Scenario
+from ..core.errors import InputError
+from ..world.scenario import Scenario
 
 TRACK_MARGINS = {"ardupilot": 1.5, "px4": 2.0, "generic": 2.0}  # m
 MAX_TRACK_MARGIN = 1000.0  # m

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ...fileio import read_input, write_atomic
-from ...scenario import Scenario
+from ...core.fileio import read_input, write_atomic
+from ...world.scenario import Scenario
 from ..model import Mission
 from . import qgc_plan, wpl
 from .common import MissionFileError, mission_fault

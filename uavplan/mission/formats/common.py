@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ...errors import InputError
+from ...core.errors import InputError
 from ..item import (
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_INT,

@@ -21,8 +21,8 @@ import json
 
 import numpy as np
 
-from ...geodesy import local2geodetic
-from ...scenario import Scenario
+from ...world.geodesy import local2geodetic
+from ...world.scenario import Scenario
 from ..model import Mission
 from ..safety import flown_route
 

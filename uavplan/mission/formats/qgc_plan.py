@@ -18,7 +18,7 @@ import json
 import math
 from typing import Any
 
-from ...jsonfields import FieldReader, kind, shown
+from ...core.jsonfields import FieldReader, kind, shown
 from ..item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,

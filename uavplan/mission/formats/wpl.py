@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from ...jsonfields import shown
+from ...core.jsonfields import shown
 from ..item import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, MissionItem, deg_to_e7
 from ..model import Home, Mission
 from .common import (

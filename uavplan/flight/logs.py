@@ -21,7 +21,7 @@ Time is the autopilot's time since boot (s), in all three formats the clock its
 estimator stamps positions with. Samples without a position (latitude and
 longitude both 0, as autopilots send before they have one, or NaN) are dropped;
 repeated samples (the same time again, e.g. one packet forwarded twice) keep the
-first. Every fault raises :class:`~uavplan.errors.InputError` with one line naming
+first. Every fault raises :class:`~uavplan.core.errors.InputError` with one line naming
 the file.
 """
 
@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, UavplanError
+from ..core.errors import InputError, UavplanError
 
 TLOG = "MAVLink telemetry log"
 DATAFLASH = "ArduPilot DataFlash log"

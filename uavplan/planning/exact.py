@@ -14,7 +14,7 @@ that stay inside the region and out of the other discs.
 
 :func:`planar_optimum` applies it to a planar scenario (the oracle of the planar
 optimality gap); :func:`plane_route` to any plane through start and goal of a 3D
-scenario (the planner's global route in 3D, see :mod:`uavplan.auto`).
+scenario (the planner's global route in 3D, see :mod:`uavplan.planning.auto`).
 """
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
 """Pulling a feasible route taut against the exact zones.
 
-The global routes of :mod:`uavplan.auto` keep out of discs that hold the zones (for a
+The global routes of :mod:`uavplan.planning.auto` keep out of discs that hold the zones (for a
 prism a covering circle, for a profile route the band of altitudes it may fly at), so
 next to a prism or over a low zone they keep more room than the clearance needs.
 :func:`tighten` takes that room back, judging every leg with the exact 3D distance to
-every zone (:meth:`uavplan.zones.Zones.clearance`):
+every zone (:meth:`uavplan.world.zones.Zones.clearance`):
 
 1. **shortcut** — from each kept vertex, a far later vertex whose chord clears every
    zone by ``need`` m, found by doubling then bisecting the step (first and last);

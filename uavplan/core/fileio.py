@@ -1,6 +1,6 @@
 """Atomic file writes: a temp file in the target's folder, then ``os.replace``.
 
-Faults are :class:`~uavplan.errors.OutputError` (exit 2) with one line naming the
+Faults are :class:`~uavplan.core.errors.OutputError` (exit 2) with one line naming the
 path: a missing or read-only folder, a name the file system refuses, a target
 that is a folder. :func:`check_writable` finds them before a long computation.
 """

@@ -36,7 +36,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .zones import segment_squared_distances, surface_clearance  # noqa: F401 (re-exported)
+from ..world.zones import segment_squared_distances, surface_clearance  # noqa: F401 (re-exported)
 
 PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair
@@ -422,7 +422,7 @@ class SolidCost:
     """The depth penalty of one shape type other than spheres (cylinders or prisms).
 
     For segment j and solid i, with c_ij the exact signed clearance of the segment
-    (:meth:`uavplan.zones.Cylinders.pair_clearance`: the 3D distance to the solid, minus
+    (:meth:`uavplan.world.zones.Cylinders.pair_clearance`: the 3D distance to the solid, minus
     the depth of its deeper end when it enters), the depth ratio is
     ``max(0, I - c_ij) / (s_i + I)``, I = clearance + planning margin and s_i the
     solid's size (cylinder radius; prism: radius of a disc of its area) — for a sphere
@@ -432,7 +432,7 @@ class SolidCost:
     as for spheres.
     """
 
-    shape: object  # uavplan.zones.Cylinders or Prisms, only the solids near the bounds
+    shape: object  # uavplan.world.zones.Cylinders or Prisms, only the solids near the bounds
     inflate: float  # I, m
     bounds_min: np.ndarray
     bounds_max: np.ndarray

@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
-from .errors import InputError
-from .scenario import Scenario
-from .zones import segment_squared_distances
+from ..core.errors import InputError
+from ..world.scenario import Scenario
+from ..world.zones import segment_squared_distances
 
 ROUNDING_MARGIN = 0.02  # m: 1e-7 degree is <= 1.1 cm; rounding moves a point <= 0.8 cm
 _NUMERIC_SLACK = 1e-6  # m: the planner asks this much more than the exporter's test
@@ -41,7 +41,7 @@ class BlockedColumnError(InputError):
 
 def geodetic_up(points: np.ndarray, scenario: Scenario) -> np.ndarray:
     """Unit vectors (N, 3), local ENU, of the geodetic vertical at local ``points`` (N, 3)."""
-    from .geodesy import local2geodetic
+    from ..world.geodesy import local2geodetic
 
     geo = local2geodetic(points, scenario.origin)
     lat, lon = np.radians(geo[:, 0]), np.radians(geo[:, 1])
@@ -71,7 +71,7 @@ def climb_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 def landing_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """The landing descent (top, bottom), local ENU m: the goal down to home's height."""
-    from .geodesy import local2geodetic
+    from ..world.geodesy import local2geodetic
 
     geo = local2geodetic(np.vstack([home_point(scenario), scenario.goal]), scenario.origin)
     goal = scenario.goal.astype(float)

@@ -12,11 +12,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import InputError
-from .fileio import write_atomic
+from ..core.errors import InputError
+from ..core.fileio import write_atomic
 
 if TYPE_CHECKING:  # planner imports scipy: not at CLI start-up
-    from .planner import PlanResult
+    from ..planning.planner import PlanResult
 
 
 def pyplot() -> Any:

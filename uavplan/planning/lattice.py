@@ -1,5 +1,5 @@
 """A 3D lattice route: the auto pipeline's fallback when no plane through start and goal
-holds a route (:mod:`uavplan.auto`).
+holds a route (:mod:`uavplan.planning.auto`).
 
 Nodes are the points of a regular grid over the bounds (about :data:`NODES` of them)
 outside every zone inflated by the clearance + margin, plus start and goal; edges join

@@ -23,20 +23,20 @@ by pymap3d at the origin's height. Heights: ``AMSL`` -> z = altitude - origin.al
 terrain); ``FT`` -> x 0.3048 m. A missing lower limit is the ground (z = 0), a missing
 upper limit unlimited. Polygon holes are not cut out (the zone is the outer ring:
 conservative). A unit or reference we do not support (e.g. ``WGS84`` ellipsoid
-heights) or any malformed zone is :class:`~uavplan.errors.ScenarioError` (exit 2)
+heights) or any malformed zone is :class:`~uavplan.core.errors.ScenarioError` (exit 2)
 naming the file, the zone's identifier and the field.
 
-Names: each zone is named for messages (:func:`uavplan.scenario.zone_label`): an ED-269
+Names: each zone is named for messages (:func:`uavplan.world.scenario.zone_label`): an ED-269
 zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feature by
 its ``id`` (else its ``identifier`` property) and its ``name`` property; either alone
 when only one is given, and no name without both. A zone of several volumes (polygons of
 a ``MultiPolygon``) names each, ``CHE-IRC-002 (Crane) volume 2 of 3``. Whitespace runs
-become one space and a name is cut to :data:`~uavplan.scenario.MAX_ZONE_NAME` characters.
+become one space and a name is cut to :data:`~uavplan.world.scenario.MAX_ZONE_NAME` characters.
 
 Filters: ``at`` (an aware :class:`datetime.datetime`) keeps only zones whose
 ``applicability`` covers it — its dates (``permanent: "YES"``, or
 ``startDateTime``..``endDateTime``) and its daily ``schedule``, as
-:mod:`uavplan.applicability` reads them — and zones without ``applicability`` are always
+:mod:`uavplan.world.schedule` reads them — and zones without ``applicability`` are always
 active. ``ignore`` leaves out zones by ``restriction`` (e.g. ``REQ_AUTHORISATION``).
 """
 
@@ -50,12 +50,12 @@ from typing import Any
 
 import numpy as np
 
-from .applicability import Period, read_applicability
-from .applicability import parse_time as parse_time  # re-exported: the CLI's --at
-from .errors import ScenarioError
-from .fileio import read_input
-from .jsonfields import FieldReader, kind, shown
+from ..core.errors import ScenarioError
+from ..core.fileio import read_input
+from ..core.jsonfields import FieldReader, kind, shown
 from .scenario import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, Origin
+from .schedule import Period, read_applicability
+from .schedule import parse_time as parse_time  # re-exported: the CLI's --at
 
 FOOT = 0.3048  # m
 UNITS = {"M": 1.0, "FT": FOOT}
@@ -282,7 +282,7 @@ def zone_name(identifier: Any, name: Any, part: int = 0, parts: int = 1,
     """A file zone's name for messages: ``identifier (name)``, either alone, or None;
     ``... volume 2 of 3`` for ``part`` 1 of a zone of ``parts`` volumes. Strings (and a
     GeoJSON id's integers) count; whitespace runs become one space, unprintable
-    characters are escaped and the result fits :data:`~uavplan.scenario.MAX_ZONE_NAME`."""
+    characters are escaped and the result fits :data:`~uavplan.world.scenario.MAX_ZONE_NAME`."""
     words = [_clean(x) for x in (identifier, name) if _nameable(x)]
     words = [w for w in words if w]
     if len(words) == 2 and words[0] == words[1]:

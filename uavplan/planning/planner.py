@@ -3,14 +3,14 @@
 Decision variables are K handle points (x, y, z; x, y when planar) inside the
 bounds. The swarm evaluates every particle's interpolating spline through
 start, handles and goal on M samples with one matrix product
-(:func:`uavplan.spline.interpolation_basis`). The winner is smoothed with
+(:func:`uavplan.planning.spline.interpolation_basis`). The winner is smoothed with
 ``splprep(s=0.2)`` (the paper's smoothing) and sampled densely by arc length.
 Feasibility is decided once, on what the exported mission flies: the polyline
 through the output samples must clear every zone by the clearance plus the
 exporter's rounding margin (exact segment distances) and stay in the bounds; if the
 smoothed path does not, the interpolating spline the swarm optimised, then its
 M-sample polyline, are tried. The climb to the start and the landing descent are
-checked before the swarm starts (:mod:`uavplan.flyable`).
+checked before the swarm starts (:mod:`uavplan.planning.flyable`).
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.errors import InputError
+from ..world.scenario import Scenario
 from .cost import PENALTY_WEIGHT, SwarmCost, path_lengths, solid_costs
-from .errors import InputError
 from .flyable import check_columns, required_clearance
 from .pso import VARIANTS, Progress, optimise
 from .result import PlanResult
-from .scenario import Scenario
 from .spline import (
     SMOOTHING,
     arc_length_samples,
@@ -141,7 +141,7 @@ def plan(
     The same scenario, settings and seed give the same result. Before planning,
     the vertical climb to the start (``climb``, flown by every mission) and the
     landing descent at the goal (``landing``, flown by ``--end land``) must clear
-    every zone: otherwise :class:`~uavplan.flyable.BlockedColumnError` (exit 2).
+    every zone: otherwise :class:`~uavplan.planning.flyable.BlockedColumnError` (exit 2).
     ``feasible`` means the mission exported from ``path`` passes its flown-leg check.
     """
     scenario = scenario.with_planner(
@@ -245,7 +245,7 @@ def _final_path(
     Feasibility is decided once, on what the mission will fly: the polyline through
     the returned samples, with exact segment distances, must clear every zone by
     the clearance plus the exporter's rounding margin
-    (:func:`~uavplan.flyable.required_clearance`) and stay inside the bounds; then
+    (:func:`~uavplan.planning.flyable.required_clearance`) and stay inside the bounds; then
     the exporter's reduction and flown-leg check pass too. Candidates, first
     feasible wins: the paper's ``splprep(s=0.2)`` smoothing; the exact interpolating
     spline the swarm optimised (s = 0); the swarm's own M-sample polyline, which the
@@ -291,7 +291,7 @@ def _inside(scenario: Scenario, path: np.ndarray) -> bool:
 def _relevant_zones(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """Spheres (centres, inflated radii R = radius + clearance + planning margin) that reach
     into the bounds box (or the plane): the cost's own inflation, so no zone it would
-    penalise is dropped. Other solids: :func:`uavplan.cost.solid_costs`."""
+    penalise is dropped. Other solids: :func:`uavplan.planning.cost.solid_costs`."""
     spheres = scenario.zones.spheres
     radii = spheres.radii + scenario.clearance + PLANNING_MARGIN
     nearest = np.clip(spheres.centers, scenario.bounds_min, scenario.bounds_max)

@@ -13,12 +13,12 @@ A profile gives the altitude as a function of the distance ``s`` flown in plan v
 A track point ``p`` has ``s >= |p - start|`` and ``L - s >= |p - goal|`` (plan view), so
 within ``c`` of a zone's widest footprint the profile is never lower than ``min(h,
 z_start + k (d_start - c), z_goal + k (d_goal - c))`` (``d``: plan-view distances to
-that footprint, :meth:`uavplan.columns.Columns.gaps`) nor higher than ``h``: the zone
+that footprint, :meth:`uavplan.planning.columns.Columns.gaps`) nor higher than ``h``: the zone
 is seen as the disc (or polygon) for that band of altitudes
-(:meth:`uavplan.columns.Columns.discs`), exact for spheres, cylinders and small
+(:meth:`uavplan.planning.columns.Columns.discs`), exact for spheres, cylinders and small
 prisms, conservative for large prisms. Any plan-view track that keeps out of those discs, lifted
 onto the profile, keeps the clearance; its 3D length grows with its plan-view length,
-so the shortest track (:func:`uavplan.exact.corridor_route`) gives the profile's
+so the shortest track (:func:`uavplan.planning.exact.corridor_route`) gives the profile's
 shortest route. Each leg of the lifted polyline is straight in 3D because a vertex is
 put wherever the profile bends.
 """
@@ -55,7 +55,7 @@ def cruise_route(scenario, columns, clearance: float, cruise: float | None = Non
     """The shortest route over the profile ``cruise`` keeping ``clearance`` m (plan
     view and height) from every zone of ``columns``, climbing and descending at
     ``slope`` (m per m in plan view); its ``points`` are None when the
-    corridor search finds no track (:func:`uavplan.exact.corridor_route` for
+    corridor search finds no track (:func:`uavplan.planning.exact.corridor_route` for
     ``max_discs``, ``max_misses`` and ``budget``)."""
     start, goal = scenario.start.astype(float), scenario.goal.astype(float)
     low, high = _band(start, goal, columns, clearance, cruise, slope)

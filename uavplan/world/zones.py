@@ -14,8 +14,8 @@ segments): :meth:`clearance` is the signed clearance of a segment (the 3D distan
 from the segment to the solid; when the segment enters it, minus the depth of its
 deeper end), and :meth:`footprint_gap` the same in plan view, which the fence export
 needs. :class:`Zones` holds one instance of each in the scenario's order, and every
-consumer — the swarm cost (:mod:`uavplan.cost`), the climb and landing columns
-(:mod:`uavplan.flyable`), the exporter's reduction and flown-leg check, ``check``,
+consumer — the swarm cost (:mod:`uavplan.planning.cost`), the climb and landing columns
+(:mod:`uavplan.planning.flyable`), the exporter's reduction and flown-leg check, ``check``,
 ``check-flight``, the fence, GeoJSON and the plot — asks it.
 
 Exactness. Spheres: the closed form of :func:`segment_squared_distances`. Vertical
@@ -829,9 +829,9 @@ class Zones:
 
     def polyline_clearance(self, points: np.ndarray, near: float = 1.0) -> float:
         """Smallest signed clearance (m) of the polyline ``points`` (n, 3) to any zone:
-        exact, inf without zones. Spheres as :func:`uavplan.flyable.polyline_clearance`;
+        exact, inf without zones. Spheres as :func:`uavplan.planning.flyable.polyline_clearance`;
         the other solids pruned by their boxes' distance to blocks of segments."""
-        from .flyable import polyline_clearance as spheres_only
+        from ..planning.flyable import polyline_clearance as spheres_only
 
         points = np.asarray(points, dtype=float)
         s = self.spheres

@@ -1,7 +1,7 @@
 """Judge a flown track against a scenario's airspace: clearance, zone entries, bounds.
 
 The track is the polyline through the logged positions in the scenario's local
-ENU frame (metres, :mod:`uavplan.geodesy`), time linear along each segment.
+ENU frame (metres, :mod:`uavplan.world.geodesy`), time linear along each segment.
 Altitude (``altitude``):
 
 - ``"amsl"`` (default): the log's AMSL altitude, so local z = altitude − ``origin.alt``
@@ -43,12 +43,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError
-from .flightlog import Track
-from .geodesy import geodetic2local
-from .mission.safety import CLEARANCE_SLACK
-from .scenario import Scenario, zone_label
-from .zones import segment_squared_distances
+from ..core.errors import InputError
+from ..mission.safety import CLEARANCE_SLACK
+from ..world.geodesy import geodetic2local
+from ..world.scenario import Scenario, zone_label
+from ..world.zones import segment_squared_distances
+from .logs import Track
 
 ALTITUDES = ("amsl", "relative")
 AIRBORNE_HEIGHT = 0.5  # m above the start ground: lower samples are on the ground

@@ -13,7 +13,7 @@ disc for the band:
   centre, ``dz`` the gap between the band and the centre's height (exact).
 * a **prism** of at most :data:`EXACT_VERTICES` vertices by its own polygon, kept
   ``r + sqrt(c^2 - dz^2)`` from (r = 0) — exact — with a column of radius 0 at each
-  vertex, where a shortest track bends around it (:class:`uavplan.exact.Polygons`);
+  vertex, where a shortest track bends around it (:class:`uavplan.planning.exact.Polygons`);
 * a larger **prism** is covered by columns (conservative): its polygon by the smallest
   enclosing circle, or, when the polygon is elongated, by the smallest enclosing
   circles of :data:`MAX_SLICES` or fewer equal slices across its long axis (GEOS via
@@ -54,7 +54,7 @@ class Columns:
 
     @classmethod
     def of(cls, zones) -> Columns:
-        """The columns of a :class:`~uavplan.zones.Zones`: prisms of at most
+        """The columns of a :class:`~uavplan.world.zones.Zones`: prisms of at most
         :data:`EXACT_VERTICES` vertices by their vertices (columns of radius 0) and
         polygons, larger ones by covering circles."""
         s, cyl, prisms = zones.spheres, zones.cylinders, zones.prisms
@@ -84,7 +84,7 @@ class Columns:
         """What a track flown at altitudes in ``[low, high]`` must keep out of to clear
         every zone by ``clearance`` m (> 0 for exactly searched prisms): plan-view discs,
         centres (n, 2) and radii (n,) in m, and the prisms' polygons with the distance
-        to keep from each (:class:`uavplan.exact.Polygons`, None without any). ``low``
+        to keep from each (:class:`uavplan.planning.exact.Polygons`, None without any). ``low``
         and ``high`` are scalars or one value per sphere then per column (the order of
         :meth:`gaps`)."""
         from .exact import Polygons

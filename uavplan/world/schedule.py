@@ -18,7 +18,7 @@ here. The day is the day in the ``startTime``'s offset. An ``endTime`` at or bef
 ``06:00Z`` on ``FRI`` runs Friday 22:00 to Saturday 06:00, and ``00:00Z`` .. ``00:00Z``
 is the whole day (AIXM's H24, from which ED-269's schedule comes). ``endTime`` may be
 ``24:00`` (the end of the day). ED-318's sunrise/sunset events (``startEvent``,
-``endEvent``) are not supported. Any fault is :class:`~uavplan.errors.ScenarioError`
+``endEvent``) are not supported. Any fault is :class:`~uavplan.core.errors.ScenarioError`
 naming the file, the zone and the field.
 """
 
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta, timezone
 from typing import Any
 
-from .errors import ScenarioError
-from .jsonfields import FieldReader, kind, shown
+from ..core.errors import ScenarioError
+from ..core.jsonfields import FieldReader, kind, shown
 
 DAYS = ("MON", "TUE", "WED", "THU", "FRI", "SAT", "SUN")  # datetime.weekday() order
 DAY = 86_400  # s

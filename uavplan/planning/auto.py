@@ -1,11 +1,11 @@
 """The default planner (``-a auto``): exact global routes, pulled taut, then checked.
 
 1. **Global routes.** Every zone is seen as a sphere or a vertical column
-   (:class:`uavplan.columns.Columns`: cylinders as they are, small prisms by their own
-   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.cruise`):
+   (:class:`uavplan.planning.columns.Columns`: cylinders as they are, small prisms by their own
+   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.planning.cruise`):
    for the straight altitude profile from start to goal and for cruise altitudes
    between the higher end and the top of the bounds
-   (:func:`~uavplan.cruise.cruise_levels`), the exact shortest plan-view track among
+   (:func:`~uavplan.planning.cruise.cruise_levels`), the exact shortest plan-view track among
    the discs the zones show to the altitudes flown there, lifted onto the profile.
    *Plane routes* (3D scenarios with spheres): the same exact solver in :data:`TILTS`
    planes through start and goal (turned about the start-goal line) plus a
@@ -14,18 +14,18 @@
    spheres). A planar scenario is the straight profile of a flat box. Every search runs
    in a corridor about the start-goal line that widens until the route is proven
    shortest or it would hold :data:`MAX_DISCS` discs
-   (:func:`uavplan.exact.corridor_route`), so thousands of zones cost little; planes
+   (:func:`uavplan.planning.exact.corridor_route`), so thousands of zones cost little; planes
    and profiles stop when :data:`ROUTE_WORK` is spent (work counted, not timed: a plan
    does not depend on the machine's speed or load).
 2. **Taut.** The shortest route that passes the check is pulled taut against the exact
-   solids (:func:`uavplan.taut.tighten`).
+   solids (:func:`uavplan.planning.taut.tighten`).
 3. **Fallbacks.** When no route passes, a 26-connected lattice over the bounds
-   (:mod:`uavplan.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
+   (:mod:`uavplan.planning.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
    the paper's n-PSO is restarted with fresh seeds until a feasible path appears, at
    most :data:`FALLBACK_RESTARTS` times (each restart is refused like ``-a npso`` when
    its work is too large); the lattice says why there is no path when it can.
 4. **Check.** Every candidate is judged like every other plan (the scenario's exact
-   :class:`~uavplan.zones.Zones`): its polyline must clear every zone by clearance + the
+   :class:`~uavplan.world.zones.Zones`): its polyline must clear every zone by clearance + the
    exporter's rounding margin, exact segment distances, and stay in the bounds. The
    shortest that passes wins.
 
@@ -64,7 +64,7 @@ _MAX_OUTPUT = 5000
 
 def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, handles=None,
          samples=None, progress=None, climb: bool = True, landing: bool = True):
-    """:func:`uavplan.planner.plan` for ``algorithm`` ``"auto"`` (the scenario's default),
+    """:func:`uavplan.planning.planner.plan` for ``algorithm`` ``"auto"`` (the scenario's default),
     without importing the swarm or scipy.interpolate (start-up time of ``uavplan plan``)."""
     scenario = scenario.with_planner(algorithm=algorithm, particles=particles,
                                      iterations=iterations, seed=seed, handles=handles,
@@ -79,7 +79,8 @@ def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, h
 
 def plan_auto(scenario, progress=None):
     """Plan ``scenario`` (planner settings already applied, climb and landing checked) with
-    the default pipeline; a :class:`~uavplan.result.PlanResult`, ``algorithm`` ``"auto"``."""
+    the default pipeline; a :class:`~uavplan.planning.result.PlanResult`, ``algorithm``
+    ``"auto"``."""
     from .columns import Columns
 
     began = time.perf_counter()
@@ -200,7 +201,7 @@ def best_plane_route(scenario, inflate: float = ROUTE_INFLATE,
 
 def densify(points: np.ndarray, spacing: float) -> np.ndarray:
     """The polyline with points added so that no gap exceeds ``spacing`` (as
-    :func:`uavplan.spline.densify`, without importing scipy.interpolate)."""
+    :func:`uavplan.planning.spline.densify`, without importing scipy.interpolate)."""
     steps = np.diff(points, axis=0)
     pieces = np.maximum(np.ceil(np.linalg.norm(steps, axis=1) / spacing), 1).astype(int)
     owner = np.repeat(np.arange(len(steps)), pieces)

@@ -17,7 +17,7 @@ z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
       "planner": {"algorithm": "npso", "particles": 100, "iterations": 100}
     }
 
-``nfz`` are solids (:mod:`uavplan.zones`): spheres (``center`` [x, y, z], ``radius``;
+``nfz`` are solids (:mod:`uavplan.world.zones`): spheres (``center`` [x, y, z], ``radius``;
 ``"shape": "sphere"`` optional), vertical cylinders (``"shape": "cylinder"``, ``center``
 [x, y], ``radius``, ``floor`` default 0, ``ceiling`` default unlimited) and polygon prisms
 (``"shape": "prism"``, ``polygon`` [[x, y], ...]: simple, >= 3 vertices, either
@@ -25,11 +25,11 @@ orientation, closed or not; ``floor``, ``ceiling`` as for cylinders).
 Any zone may carry a ``name`` (a non-empty, printable string of at most
 :data:`MAX_ZONE_NAME` characters); messages then show it after the zone's index,
 ``nfz[3] "CHE-IRC-002 (Crane)"`` (:func:`zone_label`). Zones read from zone files are
-named by :mod:`uavplan.airspace`.
+named by :mod:`uavplan.world.zonefiles`.
 ``clearance`` (m, default 0) is the 3D distance the path keeps from every solid.
 ``planner`` is optional; its keys are those of :class:`PlannerSettings`. When
 ``bounds.min[2] == bounds.max[2]`` the scenario is planar and planned in 2D at
-that altitude. Every fault raises :class:`~uavplan.errors.ScenarioError` whose
+that altitude. Every fault raises :class:`~uavplan.core.errors.ScenarioError` whose
 message names the file, the field and the fault.
 
 Every number is bounded to a physical range at load time, so nothing downstream
@@ -46,13 +46,13 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
-from .fileio import read_input
-from .jsonfields import FieldReader, kind, shown
+from ..core.errors import ScenarioError
+from ..core.fileio import read_input
+from ..core.jsonfields import FieldReader, kind, shown
 from .zones import Cylinders, Prisms, Spheres, Zones
 
 PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
-ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.auto)
+ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.planning.auto)
 
 MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
 MAX_LENGTH = 1e6  # m: NFZ radius and clearance
@@ -172,7 +172,7 @@ def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
                   ignore: tuple[str, ...] = ()) -> Scenario:
     """Read and validate a scenario JSON file.
 
-    ``airspace`` adds zone files (ED-269 or GeoJSON, :mod:`uavplan.airspace`) to those
+    ``airspace`` adds zone files (ED-269 or GeoJSON, :mod:`uavplan.world.zonefiles`) to those
     the scenario's ``airspace`` list names (relative to the scenario file); ``at`` (an
     aware datetime) and ``ignore`` (restrictions) filter their zones.
     """
@@ -283,7 +283,7 @@ def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, cle
     """``nfz`` plus the zone files' zones (with their names) that are active, not ignored
     and can reach the bounds (or the ground below them) within the clearance + 1 m; and a
     summary line."""
-    from .airspace import reaching, read_airspace, select
+    from .zonefiles import reaching, read_airspace, select
 
     read = [z for path in paths for z in read_airspace(path, origin)]
     active = select(read, at, ignore)
@@ -332,7 +332,7 @@ def zone_names(v: FieldReader, entries: list, where: str) -> tuple[str | None, .
 
 
 def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
-    """Validate zone dicts (the ``nfz`` list) into :class:`~uavplan.zones.Zones`."""
+    """Validate zone dicts (the ``nfz`` list) into :class:`~uavplan.world.zones.Zones`."""
     spheres: tuple[list, list, list] = ([], [], [])
     cylinders: tuple[list, list, list, list, list] = ([], [], [], [], [])
     prisms: tuple[list, list, list, list] = ([], [], [], [])

@@ -1,5 +1,6 @@
-"""What a plan returns: :class:`PlanResult` (kept apart from :mod:`uavplan.planner` so that
-the default pipeline, :mod:`uavplan.auto`, needs neither scipy.interpolate nor the swarm)."""
+"""What a plan returns: :class:`PlanResult` (kept apart from :mod:`uavplan.planning.planner`
+so that the default pipeline, :mod:`uavplan.planning.auto`, needs neither scipy.interpolate
+nor the swarm)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import Scenario
+from ..world.scenario import Scenario
 
 
 @dataclass

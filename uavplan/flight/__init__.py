@@ -1,0 +1,1 @@
+"""Flight logs and their judgement against the scenario's zones."""

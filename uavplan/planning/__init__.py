@@ -1,0 +1,1 @@
+"""From a scenario to a path: the default pipeline, its solvers, the swarms."""
