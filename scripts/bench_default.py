@@ -21,8 +21,8 @@ import numpy as np
 
 from uavplan.bench.peers import BITSTAR_AT_AUTO, run_peer
 from uavplan.bench.runner import Case, RunSpec
-from uavplan.planning.auto import plan
 from uavplan.planning.exact import planar_optimum
+from uavplan.planning.planner import plan
 from uavplan.world.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

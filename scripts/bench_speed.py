@@ -10,7 +10,7 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
      it and computes the same cost (length + depth penalty on exact segment
      distances) particle by particle, as a straightforward Python port of the
      paper would;
-   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planning.planner.PathProblem`;
+   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planning.swarm.PathProblem`;
    * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core, and the
      default planner (``auto``).
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
@@ -54,8 +54,9 @@ from scipy.interpolate import splev, splprep
 from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
 from uavplan.planning.cost import segment_squared_distances
-from uavplan.planning.planner import DEFAULT_HANDLES, build_problem, default_samples, plan
+from uavplan.planning.planner import plan
 from uavplan.planning.pso import VARIANTS, optimise
+from uavplan.planning.swarm import DEFAULT_HANDLES, build_problem, default_samples
 from uavplan.world.scenario import Scenario, load_scenario, parse_scenario
 
 CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from scenes import random_scene  # noqa: E402
 
 from uavplan import load_scenario, parse_scenario, plan  # noqa: E402
-from uavplan.planning.planner import default_samples  # noqa: E402
+from uavplan.planning.swarm import default_samples  # noqa: E402
 
 
 def sweep(scenes: list, seeds: int, handles: list[int], samples: list[int | None]) -> None:

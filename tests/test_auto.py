@@ -16,9 +16,10 @@ from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
 from uavplan.planning.cruise import CruiseRoute
 from uavplan.planning.exact import planar_optimum
-from uavplan.planning.flyable import polyline_clearance, required_clearance
+from uavplan.planning.flyable import required_clearance
 from uavplan.planning.planner import plan
 from uavplan.world.scenario import parse_scenario
+from uavplan.world.zones import spheres_clearance as polyline_clearance
 
 NO_ROUTE = CruiseRoute(None, float("inf"), None, False, 0)
 PLANAR = scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]}, start=[5, 5, 15],

@@ -13,7 +13,7 @@ from scenes import random_scene
 
 from uavplan.cli import main
 from uavplan.planning.cost import segment_squared_distances
-from uavplan.planning.planner import DEFAULT_HANDLES
+from uavplan.planning.swarm import DEFAULT_HANDLES
 
 
 def test_plan_writes_local_path_json(write_scene, tmp_path):

@@ -10,8 +10,8 @@ from conftest import scene
 
 from uavplan.planning import exact
 from uavplan.planning.exact import planar_optimum, shortest_route
-from uavplan.planning.flyable import polyline_clearance
 from uavplan.world.scenario import parse_scenario
+from uavplan.world.zones import spheres_clearance as polyline_clearance
 
 
 def one_disc(d: float, r: float) -> float:

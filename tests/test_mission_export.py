@@ -264,7 +264,7 @@ def test_zones_on_the_climb_or_descent_are_refused_before_planning(start, goal, 
     monkeypatch.chdir(tmp_path)
     data = scene(start=start, goal=goal, nfz=[zone])
     s = parse_scenario(data)
-    monkeypatch.setattr("uavplan.planning.planner.optimise", _must_not_run)
+    monkeypatch.setattr("uavplan.planning.swarm.optimise", _must_not_run)
     with pytest.raises(BlockedColumnError, match=re.escape(f"nfz[0] blocks {blocked}")) as caught:
         plan(s)
     assert caught.value.exit_code == 2

@@ -9,16 +9,11 @@ from scenes import random_scene
 
 from uavplan import parse_scenario
 from uavplan.core.errors import InputError
-from uavplan.planning import planner
+from uavplan.planning import planner, swarm
 from uavplan.planning.cost import segment_squared_distances
 from uavplan.planning.flyable import ROUNDING_MARGIN
-from uavplan.planning.planner import (
-    DEFAULT_HANDLES,
-    OUTPUT_SPACING,
-    PLANNING_MARGIN,
-    default_samples,
-)
 from uavplan.planning.pso import SwarmResult
+from uavplan.planning.swarm import DEFAULT_HANDLES, OUTPUT_SPACING, PLANNING_MARGIN, default_samples
 from uavplan.world.scenario import PSO_ALGORITHMS as ALGORITHMS  # the paper's variants
 
 EASY = scene(
@@ -112,8 +107,8 @@ def test_handles_and_samples_can_be_overridden(monkeypatch):
     s = parse_scenario(EASY)
     assert DEFAULT_HANDLES != 5 and default_samples(s) != 40
     built = []
-    real = planner.build_problem
-    monkeypatch.setattr(planner, "build_problem", lambda *a: built.append(a[1:]) or real(*a))
+    real = swarm.build_problem
+    monkeypatch.setattr(swarm, "build_problem", lambda *a: built.append(a[1:]) or real(*a))
     result = plan(s, handles=5, samples=40)
     assert built == [(5, 40)]  # the swarm searched 5 handles on 40 samples
     assert (result.handle_count, result.sample_count) == (5, 40)
@@ -149,7 +144,7 @@ def test_a_polyline_through_a_zone_between_its_samples_is_not_feasible(monkeypat
     s = parse_scenario(scene(start=start.tolist(), goal=goal.tolist(), clearance=0.1,
                              nfz=[{"center": [50.25, 50.0, 20.0], "radius": 0.05}]))
     handles = [start + (goal - start) * k / 4 for k in (1, 2, 3)]
-    monkeypatch.setattr(planner, "optimise", _fixed_swarm(np.ravel(handles)))
+    monkeypatch.setattr(swarm, "optimise", _fixed_swarm(np.ravel(handles)))
     result = plan(s, samples=50)
     assert not result.feasible
     assert result.min_clearance == pytest.approx(-0.05, abs=1e-6)  # exact, between samples
@@ -176,7 +171,7 @@ def test_a_zone_the_cost_inflates_into_the_plane_is_not_pruned():
     s = parse_scenario(scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]},
                              start=[5, 50, 15], goal=[95, 50, 15], clearance=1.0,
                              nfz=[{"center": [50, 50, 15 - 5 - 1.01], "radius": 5}]))
-    centers, radii = planner._relevant_zones(s)
+    centers, radii = swarm._relevant_zones(s)
     assert len(centers) == 1 and radii[0] == pytest.approx(5 + 1 + PLANNING_MARGIN)
     result = plan(s)
     assert result.feasible and _clearances(result) >= 1.0 + ROUNDING_MARGIN
@@ -189,7 +184,7 @@ def test_work_no_grid_can_bin_is_refused_at_once(monkeypatch):
     centers = np.column_stack([rng.uniform(0, 100, (3000, 2)), rng.uniform(165, 195, 3000)])
     s = parse_scenario(scene(start=[5, 5, 5], goal=[95, 90, 5],
                              nfz=[{"center": c.tolist(), "radius": 150.0} for c in centers]))
-    monkeypatch.setattr(planner, "optimise", _fixed_swarm([50.0] * 9))
+    monkeypatch.setattr(swarm, "optimise", _fixed_swarm([50.0] * 9))
     with pytest.raises(InputError, match=r"3000 NFZ are too large or too close together to"
                                          r" sort into cells: .* more than the 6e\+09") as caught:
         plan(s, particles=2000, iterations=2000)

@@ -2,7 +2,7 @@
 
 * ``pyswarms-gbest`` / ``pyswarms-lbest``: pyswarms' GlobalBestPSO and
   LocalBestPSO (ring, k = 5 neighbours, p = 2) minimise the very
-  :class:`~uavplan.planning.planner.PathProblem` the planner builds (same handles,
+  :class:`~uavplan.planning.swarm.PathProblem` the planner builds (same handles,
   samples, penalty), with Clerc's standard c1 = c2 = 1.49618, w = 0.7298,
   velocities clamped to 0.2 of the widest range and reflective bounds, the
   case's particles and iterations. Their cost is directly comparable to ours.
@@ -23,11 +23,11 @@ from typing import Any
 import numpy as np
 
 from ..planning.cost import path_lengths, segment_squared_distances, surface_clearance
-from ..planning.planner import DEFAULT_HANDLES, build_problem, default_samples
 from ..planning.pso import diversity
 from ..planning.spline import interpolation_basis
+from ..planning.swarm import DEFAULT_HANDLES, build_problem, default_samples
 from ..world.scenario import Scenario
-from .runner import RunSpec, diversity_summary, thin_path
+from .runs import RunSpec, diversity_summary, thin_path
 
 PYSWARMS = ("pyswarms-gbest", "pyswarms-lbest")
 OMPL = ("ompl-rrtstar", "ompl-bitstar")

@@ -2,22 +2,19 @@
 
 A run's cache file is ``<cache>/<case>-<algorithm>-s<seed>.json``. It is reused
 when its fingerprint (scenario file contents, swarm size, iterations, time
-budget, :data:`BENCH_VERSION` and the source of the modules that shape a
+budget, :data:`~uavplan.bench.runs.BENCH_VERSION` and the source of the modules that shape a
 result) matches the run asked for, so an interrupted benchmark resumes where it
 stopped and a changed planner is re-run.
 """
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import json
 import multiprocessing
 import os
 import re
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,51 +24,13 @@ from ..core.fileio import write_atomic
 from ..core.jsonfields import json_text
 from ..planning.planner import plan
 from ..world.scenario import Scenario, load_scenario
+from .runs import Case, RunSpec, diversity_summary, thin_path
 
-BENCH_VERSION = 2  # bump when a run's meaning changes, to invalidate caches (2: optimum)
 SWARMS = ("cpso", "wpso", "npso")
 AUTO = "auto"  # the default pipeline (uavplan.planning.auto)
-RESULT_MODULES = ("world/scenario.py", "planning/spline.py", "planning/cost.py", "planning/pso.py",
-                  "planning/planner.py", "bench/peers.py", "planning/auto.py", "planning/exact.py",
-                  "planning/lattice.py", "planning/result.py")
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-PATH_POINTS = 200  # points of each run's path kept for the figures
 
 Progress = Callable[[int, int], None]
-
-
-@dataclass(frozen=True)
-class Case:
-    """One scenario file of the benchmark: paper case ``number`` in 2D or 3D."""
-
-    number: int
-    dims: str  # "2d" or "3d"
-    path: Path
-
-    @property
-    def name(self) -> str:
-        return f"case{self.number:02d}" + ("-3d" if self.dims == "3d" else "")
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run: an algorithm on a case with a seed; ``None`` settings come from the file."""
-
-    case: Case
-    algorithm: str
-    seed: int
-    particles: int | None = None
-    iterations: int | None = None
-    budget: float | None = None  # s, for time-limited peers (OMPL)
-
-    @property
-    def key(self) -> str:
-        return f"{self.case.name}-{self.algorithm}-s{self.seed}"
-
-    def fingerprint(self) -> str:
-        settings = repr((self.particles, self.iterations, self.budget, BENCH_VERSION))
-        text = self.case.path.read_bytes() + settings.encode() + _code_digest()
-        return hashlib.sha1(text).hexdigest()
 
 
 def find_cases(folder: Path, numbers: Iterable[int], dims: Iterable[str]) -> list[Case]:
@@ -194,17 +153,6 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
-def thin_path(points: np.ndarray, count: int = PATH_POINTS) -> list[list[float]]:
-    """At most ``count`` evenly spaced points of ``points`` (N, 3), first and last kept."""
-    index = np.unique(np.linspace(0, len(points) - 1, min(count, len(points))).round().astype(int))
-    return np.round(points[index], 3).tolist()
-
-
-def diversity_summary(history: np.ndarray) -> dict[str, float]:
-    """Final-iteration and mean-over-iterations diversity (eq. 14), decision-space metres."""
-    return {"final_diversity": float(history[-1]), "mean_diversity": float(history.mean())}
-
-
 def _swarm_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
     result = plan(
         scenario, algorithm=spec.algorithm, particles=spec.particles,
@@ -228,9 +176,7 @@ def _swarm_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
 
 
 def _auto_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
-    from ..planning.auto import plan as auto_plan
-
-    result = auto_plan(scenario, algorithm=AUTO, seed=spec.seed)
+    result = plan(scenario, algorithm=AUTO, seed=spec.seed)
     nan = float("nan")
     return {
         "particles": result.particles,
@@ -249,16 +195,6 @@ def _auto_record(scenario: Scenario, spec: RunSpec) -> dict[str, Any]:
         "diversity_history": [],
         "path": thin_path(result.path),
     }
-
-
-@functools.cache
-def _code_digest() -> bytes:
-    """Digest of the modules whose code decides a run's outcome."""
-    package = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha1()
-    for name in RESULT_MODULES:
-        digest.update((package / name).read_bytes())
-    return digest.digest()
 
 
 def _read_cached(cache: Path, spec: RunSpec) -> dict[str, Any] | None:

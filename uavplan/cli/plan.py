@@ -135,12 +135,9 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
             check_writable(target)
     if plot is not None:
         pyplot()
-    # The planner (scipy.interpolate, ~0.4 s) is imported here, not at start-up, and
-    # before plan() starts its clock: the reported time is planning only.
-    if (algorithm or loaded.planner.algorithm) == "auto":
-        from ..planning.auto import plan  # no swarm, no scipy.interpolate: faster start
-    else:
-        from ..planning.planner import plan
+    # The planner is imported here, not at start-up; a swarm (and scipy.interpolate) only
+    # when one runs, before its clock starts: the reported time is planning only.
+    from ..planning.planner import plan
 
     total = iterations or loaded.planner.iterations
     with progress_bar("planning", total, quiet) as progress:

@@ -45,7 +45,7 @@ import numpy as np
 from .cost import path_lengths
 from .cruise import CLIMB_SLOPE, STEEP_SLOPE, cruise_levels, cruise_route
 from .exact import PlaneRoute, WorkBudget, plane_route
-from .flyable import check_columns, required_clearance
+from .flyable import required_clearance
 from .taut import tighten
 
 ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
@@ -60,21 +60,6 @@ ROUTE_WORK = 400_000  # sum of n^2 over the searches: then no more planes, nor p
 FALLBACK_RESTARTS = 4  # n-PSO runs (seed, seed + 1, ...) when no route exists
 _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
-
-
-def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, handles=None,
-         samples=None, progress=None, climb: bool = True, landing: bool = True):
-    """:func:`uavplan.planning.planner.plan` for ``algorithm`` ``"auto"`` (the scenario's default),
-    without importing the swarm or scipy.interpolate (start-up time of ``uavplan plan``)."""
-    scenario = scenario.with_planner(algorithm=algorithm, particles=particles,
-                                     iterations=iterations, seed=seed, handles=handles,
-                                     samples=samples)
-    if scenario.planner.algorithm != "auto":
-        from .planner import plan as swarm_plan
-
-        return swarm_plan(scenario, progress=progress, climb=climb, landing=landing)
-    check_columns(scenario, climb=climb, landing=landing)
-    return plan_auto(scenario, progress)
 
 
 def plan_auto(scenario, progress=None):
@@ -225,13 +210,13 @@ def _planar_reason(scenario) -> str:
 def _fallback(scenario, began: float, progress, reason: str = ""):
     """n-PSO runs (seed, seed + 1, ...) until one is feasible, at most
     :data:`FALLBACK_RESTARTS`."""
-    from .planner import plan as swarm_plan
+    from .swarm import plan_swarm  # the swarm and scipy.interpolate, only when it runs
 
     seed = scenario.planner.seed
     result = None
     while result is None or (not result.feasible
                              and seed - scenario.planner.seed < FALLBACK_RESTARTS):
-        result = swarm_plan(scenario.with_planner(algorithm="npso", seed=seed % 2**64),
+        result = plan_swarm(scenario.with_planner(algorithm="npso", seed=seed % 2**64),
                             climb=False, landing=False)
         seed += 1
     result.algorithm = "auto"

@@ -28,11 +28,9 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..world.scenario import Scenario
-from ..world.zones import segment_squared_distances
 
 ROUNDING_MARGIN = 0.02  # m: 1e-7 degree is <= 1.1 cm; rounding moves a point <= 0.8 cm
 _NUMERIC_SLACK = 1e-6  # m: the planner asks this much more than the exporter's test
-_BLOCK = 64  # polyline segments per bounding-box prune in :func:`polyline_clearance`
 
 
 class BlockedColumnError(InputError):
@@ -114,37 +112,3 @@ def _how_close(gap: float) -> str:
 def required_clearance(scenario: Scenario) -> float:
     """The clearance (m) a planned polyline must keep for its mission to pass every check."""
     return scenario.clearance + ROUNDING_MARGIN + _NUMERIC_SLACK
-
-
-def polyline_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray,
-                       near: float = 1.0) -> float:
-    """Smallest distance (m) from the polyline ``points`` (n, 3) to any sphere surface.
-
-    Exact segment distances (negative inside a sphere), inf without spheres. Blocks
-    of :data:`_BLOCK` segments are tested only against the spheres that come within
-    the current bound of their bounding box; the bound starts at ``near`` m and
-    grows only while no sphere is that close, so the result is exact.
-    """
-    points = np.asarray(points, dtype=float)
-    if len(radii) == 0:
-        return float("inf")
-    if len(points) == 1:
-        points = np.vstack([points, points])
-    starts = np.arange(0, len(points) - 1, _BLOCK)
-    low = np.array([points[i : i + _BLOCK + 1].min(axis=0) for i in starts])
-    high = np.array([points[i : i + _BLOCK + 1].max(axis=0) for i in starts])
-    bound = max(near, 1e-3)
-    while True:
-        best = math.inf
-        for i, lo, hi in zip(starts, low, high, strict=True):
-            gap = np.maximum(lo - centers, 0.0) + np.maximum(centers - hi, 0.0)
-            close = np.flatnonzero(np.sqrt(np.einsum("ij,ij->i", gap, gap)) - radii
-                                   < min(best, bound))
-            if len(close) == 0:
-                continue
-            block = points[i : i + _BLOCK + 1]
-            dist = np.sqrt(segment_squared_distances(block[:-1], block[1:], centers[close]))
-            best = min(best, float((dist - radii[close]).min()))
-        if best < bound:
-            return best
-        bound *= 8.0  # nothing that close: every sphere was at least ``bound`` away

@@ -8,10 +8,19 @@ origin's height enter, the geoid-ellipsoid separation cancels over a scenario.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pymap3d
 
-from .scenario import Origin
+
+@dataclass(frozen=True)
+class Origin:
+    """Geodetic origin of the local frame: WGS84 degrees, altitude metres AMSL."""
+
+    lat: float
+    lon: float
+    alt: float
 
 
 def local2geodetic(points: np.ndarray, origin: Origin) -> np.ndarray:

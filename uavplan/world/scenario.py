@@ -49,15 +49,13 @@ import numpy as np
 from ..core.errors import ScenarioError
 from ..core.fileio import read_input
 from ..core.jsonfields import FieldReader, kind, shown
+from .fields import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, polygon, vector
+from .geodesy import Origin
 from .zones import Cylinders, Prisms, Spheres, Zones
 
 PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
 ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.planning.auto)
 
-MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
-MAX_LENGTH = 1e6  # m: NFZ radius and clearance
-MAX_ZONE_NAME = 200  # characters of a zone's name
-MAX_POLYGON_VERTICES = 2_000  # per prism (the simplicity test compares every edge pair)
 ALTITUDE_RANGE = (-500.0, 10_000.0)  # m AMSL: origin.alt (Dead Sea shore to 10 km)
 # Largest planner settings accepted. They bound memory (the swarm evaluates
 # particles x samples path segments at once, ~1 KB each with the zone tests) and
@@ -79,15 +77,6 @@ class PlannerSettings:
     seed: int = 1
     handles: int | None = None
     samples: int | None = None
-
-
-@dataclass(frozen=True)
-class Origin:
-    """Geodetic origin of the local frame: WGS84 degrees, altitude metres AMSL."""
-
-    lat: float
-    lon: float
-    alt: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -347,7 +336,7 @@ def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
         zone = v.obj(zone, at, required=required, allowed=optional)
         if shape == "sphere":
             spheres[0].append(i)
-            spheres[1].append(_vec(v, zone["center"], f"{at}.center", 3))
+            spheres[1].append(vector(v, zone["center"], f"{at}.center", 3))
             spheres[2].append(_radius(v, zone["radius"], f"{at}.radius"))
             continue
         floor = _height(v, zone.get("floor", 0.0), f"{at}.floor")
@@ -356,7 +345,7 @@ def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
         if not floor < ceiling:
             v.fail(f"{at}.ceiling", f"must be above the floor ({ceiling:g} m <= {floor:g} m)")
         if shape == "cylinder":
-            for column, value in zip(cylinders, (i, _vec(v, zone["center"], f"{at}.center", 2),
+            for column, value in zip(cylinders, (i, vector(v, zone["center"], f"{at}.center", 2),
                                                  _radius(v, zone["radius"], f"{at}.radius"),
                                                  floor, ceiling), strict=True):
                 column.append(value)
@@ -373,15 +362,6 @@ def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
     )
 
 
-def _vec(v: FieldReader, value: Any, where: str, count: int) -> np.ndarray:
-    xyz = np.array(v.numbers(value, where, count, finite=True))
-    for axis, x in enumerate(xyz):
-        if abs(x) > MAX_COORDINATE:
-            v.fail(f"{where}[{axis}]", f"{x:g} m is outside [-{MAX_COORDINATE:g},"
-                   f" {MAX_COORDINATE:g}] m")
-    return xyz
-
-
 def _radius(v: FieldReader, value: Any, where: str) -> float:
     r = v.number(value, where, finite=True)
     if r <= 0:
@@ -394,72 +374,6 @@ def _height(v: FieldReader, value: Any, where: str) -> float:
     z = v.number(value, where, finite=True)
     v.bounded(z, where, -MAX_COORDINATE, MAX_COORDINATE, "height (m)")
     return z
-
-
-def polygon(v: FieldReader, value: Any, where: str) -> np.ndarray:
-    """A simple polygon's vertices (n, 2), counter-clockwise, not closed.
-
-    Accepts either orientation and a closing vertex equal to the first; repeated
-    consecutive vertices are merged. Fewer than 3 vertices, zero area and
-    self-intersection fail, naming ``where``.
-    """
-    if not isinstance(value, list):
-        v.fail(where, f"expected a list of [x, y] vertices, got {kind(value)}")
-    if len(value) > MAX_POLYGON_VERTICES + 1:
-        v.fail(where, f"{len(value)} vertices, more than the largest accepted,"
-               f" {MAX_POLYGON_VERTICES:,}")
-    points = np.array([_vec(v, p, f"{where}[{k}]", 2) for k, p in enumerate(value)]
-                      ).reshape(-1, 2)
-    if len(points):
-        keep = np.ones(len(points), bool)
-        keep[1:] = np.any(points[1:] != points[:-1], axis=1)
-        points = points[keep]
-    if len(points) > 1 and np.all(points[0] == points[-1]):
-        points = points[:-1]
-    if len(points) < 3:
-        v.fail(where, f"a polygon needs at least 3 distinct vertices (got {len(points)})")
-    nxt = np.roll(points, -1, axis=0)
-    area = 0.5 * float(np.sum(points[:, 0] * nxt[:, 1] - nxt[:, 0] * points[:, 1]))
-    crossing = _self_intersection(points)
-    if crossing is not None:
-        j, k = crossing
-        v.fail(where, f"the polygon intersects itself (edge {j} meets edge {k}):"
-               " a zone must be a simple polygon")
-    if area == 0.0:
-        v.fail(where, "the polygon has no area (its vertices are collinear)")
-    return points if area > 0 else points[::-1].copy()
-
-
-def _self_intersection(points: np.ndarray) -> tuple[int, int] | None:
-    """The first pair of non-adjacent edges that meet (touching counts), or None."""
-    n = len(points)
-    a, b = points, np.roll(points, -1, axis=0)
-    j, k = np.triu_indices(n, 1)
-    adjacent = (k == j + 1) | ((j == 0) & (k == n - 1))
-    j, k = j[~adjacent], k[~adjacent]
-
-    def orient(p, q, r):
-        return np.sign((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1])
-                       - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]))
-
-    def on(p, q, r):  # r collinear with p-q: within its box
-        low, high = np.minimum(p, q), np.maximum(p, q)
-        return np.all((low <= r) & (r <= high), axis=1)
-
-    for first in range(0, len(j), 1 << 20):
-        jj, kk = j[first:first + (1 << 20)], k[first:first + (1 << 20)]
-        p1, q1, p2, q2 = a[jj], b[jj], a[kk], b[kk]
-        o1, o2, o3, o4 = orient(p1, q1, p2), orient(p1, q1, q2), orient(p2, q2, p1), \
-            orient(p2, q2, q1)
-        meet = (o1 * o2 < 0) & (o3 * o4 < 0)
-        meet |= (o1 == 0) & on(p1, q1, p2)
-        meet |= (o2 == 0) & on(p1, q1, q2)
-        meet |= (o3 == 0) & on(p2, q2, p1)
-        meet |= (o4 == 0) & on(p2, q2, q1)
-        hit = np.flatnonzero(meet)
-        if len(hit):
-            return int(jj[hit[0]]), int(kk[hit[0]])
-    return None
 
 
 def _describe(zones: Zones, i: int) -> str:

@@ -31,7 +31,7 @@ zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feat
 its ``id`` (else its ``identifier`` property) and its ``name`` property; either alone
 when only one is given, and no name without both. A zone of several volumes (polygons of
 a ``MultiPolygon``) names each, ``CHE-IRC-002 (Crane) volume 2 of 3``. Whitespace runs
-become one space and a name is cut to :data:`~uavplan.world.scenario.MAX_ZONE_NAME` characters.
+become one space and a name is cut to :data:`~uavplan.world.fields.MAX_ZONE_NAME` characters.
 
 Filters: ``at`` (an aware :class:`datetime.datetime`) keeps only zones whose
 ``applicability`` covers it — its dates (``permanent: "YES"``, or
@@ -53,7 +53,8 @@ import numpy as np
 from ..core.errors import ScenarioError
 from ..core.fileio import read_input
 from ..core.jsonfields import FieldReader, kind, shown
-from .scenario import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, Origin
+from .fields import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, polygon
+from .geodesy import Origin
 from .schedule import Period, read_applicability
 from .schedule import parse_time as parse_time  # re-exported: the CLI's --at
 
@@ -256,8 +257,6 @@ class _Reader(FieldReader):
         lon_lat = [self._lon_lat(p, f"{where}[0][{k}]") for k, p in enumerate(ring)]
         if len(lon_lat) < 3:
             self.fail(f"{where}[0]", f"a polygon needs at least 3 vertices (got {len(lon_lat)})")
-        from .scenario import polygon
-
         xy = polygon(self, self._local(lon_lat, where).tolist(), f"{where}[0]")
         entry: dict = {"shape": "prism", "polygon": xy.tolist(), "floor": floor}
         if math.isfinite(ceiling):
@@ -282,7 +281,7 @@ def zone_name(identifier: Any, name: Any, part: int = 0, parts: int = 1,
     """A file zone's name for messages: ``identifier (name)``, either alone, or None;
     ``... volume 2 of 3`` for ``part`` 1 of a zone of ``parts`` volumes. Strings (and a
     GeoJSON id's integers) count; whitespace runs become one space, unprintable
-    characters are escaped and the result fits :data:`~uavplan.world.scenario.MAX_ZONE_NAME`."""
+    characters are escaped and the result fits :data:`~uavplan.world.fields.MAX_ZONE_NAME`."""
     words = [_clean(x) for x in (identifier, name) if _nameable(x)]
     words = [w for w in words if w]
     if len(words) == 2 and words[0] == words[1]:

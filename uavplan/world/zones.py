@@ -829,13 +829,11 @@ class Zones:
 
     def polyline_clearance(self, points: np.ndarray, near: float = 1.0) -> float:
         """Smallest signed clearance (m) of the polyline ``points`` (n, 3) to any zone:
-        exact, inf without zones. Spheres as :func:`uavplan.planning.flyable.polyline_clearance`;
+        exact, inf without zones. Spheres as :func:`spheres_clearance`;
         the other solids pruned by their boxes' distance to blocks of segments."""
-        from ..planning.flyable import polyline_clearance as spheres_only
-
         points = np.asarray(points, dtype=float)
         s = self.spheres
-        best = spheres_only(points, s.centers, s.radii, near) if len(s.index) else math.inf
+        best = spheres_clearance(points, s.centers, s.radii, near) if len(s.index) else math.inf
         if len(points) == 1:
             points = np.vstack([points, points])
         for shape in (self.cylinders, self.prisms):
@@ -879,3 +877,37 @@ def _pruned_min(points: np.ndarray, shape, near: float) -> float:
         if best < bound or not math.isfinite(bound):
             return best
         bound = bound * 8.0 if bound < 1e12 else math.inf
+
+
+def spheres_clearance(points: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                       near: float = 1.0) -> float:
+    """Smallest distance (m) from the polyline ``points`` (n, 3) to any sphere surface.
+
+    Exact segment distances (negative inside a sphere), inf without spheres. Blocks
+    of :data:`_BLOCK` segments are tested only against the spheres that come within
+    the current bound of their bounding box; the bound starts at ``near`` m and
+    grows only while no sphere is that close, so the result is exact.
+    """
+    points = np.asarray(points, dtype=float)
+    if len(radii) == 0:
+        return float("inf")
+    if len(points) == 1:
+        points = np.vstack([points, points])
+    starts = np.arange(0, len(points) - 1, _BLOCK)
+    low = np.array([points[i : i + _BLOCK + 1].min(axis=0) for i in starts])
+    high = np.array([points[i : i + _BLOCK + 1].max(axis=0) for i in starts])
+    bound = max(near, 1e-3)
+    while True:
+        best = math.inf
+        for i, lo, hi in zip(starts, low, high, strict=True):
+            gap = np.maximum(lo - centers, 0.0) + np.maximum(centers - hi, 0.0)
+            close = np.flatnonzero(np.sqrt(np.einsum("ij,ij->i", gap, gap)) - radii
+                                   < min(best, bound))
+            if len(close) == 0:
+                continue
+            block = points[i : i + _BLOCK + 1]
+            dist = np.sqrt(segment_squared_distances(block[:-1], block[1:], centers[close]))
+            best = min(best, float((dist - radii[close]).min()))
+        if best < bound:
+            return best
+        bound *= 8.0  # nothing that close: every sphere was at least ``bound`` away
