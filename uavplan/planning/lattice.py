@@ -14,7 +14,6 @@ start or the goal is boxed in.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,9 +149,3 @@ def _taut(path, centers, reach) -> np.ndarray:
         kept.append(int(max(last, i + 1)))
     return path[kept]
 
-
-def lattice_cells(scenario, nodes: int = NODES) -> float:
-    """The lattice's cell diagonal (m) for ``scenario``: the finest gap it can thread."""
-    extent = np.maximum(scenario.bounds_max - scenario.bounds_min, 0.0)
-    live = extent > 0
-    return math.sqrt(3.0) * (float(np.prod(extent[live])) / nodes) ** (1 / max(int(live.sum()), 1))

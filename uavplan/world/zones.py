@@ -150,12 +150,6 @@ def segment_segment_distance(p1, q1, p2, q2) -> np.ndarray:
     return np.sqrt((off * off).sum(axis=-1))
 
 
-def _cross2(o, a, b) -> np.ndarray:
-    """z of (a - o) x (b - o) for 2D points (broadcast)."""
-    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
-        b[..., 0] - o[..., 0])
-
-
 def _segment_polygon_2d(a, b, v, w) -> np.ndarray:
     """Plan-view distance (P,), m, from segments a->b (P, 2) to polygon regions v->w (P, V, 2):
     0 when the segment meets the region (an end inside, or it crosses an edge).
