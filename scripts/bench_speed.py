@@ -12,7 +12,9 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
      paper would;
    * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planning.swarm.PathProblem`;
    * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core, and the
-     default planner (``auto``).
+     default planner (``auto``);
+   * as processes (issue 16): whole-process CPU of the default ``uavplan plan`` against
+     ``-a npso`` at 200 x 150, and their ratio (goal <= 0.25).
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
    planned with the default settings (auto) and with n-PSO 100 x 100.
 3. 10,000 spheres in a 400 m x 400 m x 80 m scene (radius 0.5-2 m, clearance 1 m),
@@ -40,7 +42,9 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import os
 import pstats
+import resource
 import subprocess
 import sys
 import tempfile
@@ -51,8 +55,8 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import splev, splprep
 
-from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
+from uavplan.mission.settings import ExportSettings
 from uavplan.planning.cost import segment_squared_distances
 from uavplan.planning.planner import plan
 from uavplan.planning.pso import VARIANTS, optimise
@@ -100,6 +104,7 @@ def main() -> None:
     print(f"  same kernel, other variants: {others}; n-PSO / w-PSO {ours / variants['wpso']:.2f}")
     default = _timed(lambda: plan(scenario), REPEATS)
     print(f"  default (auto)     {default:8.3f} s   (best of {REPEATS})")
+    _process_ratio()
     if not args.skip_loop:
         loop = _timed(lambda: per_particle_plan(scenario), 1)
         print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan  (one run)")
@@ -141,6 +146,26 @@ def main() -> None:
                     key=lambda r: r.length if r.feasible else float("inf"))
         print(f"  {label:14s} auto {auto.length:7.2f} m ({auto.wall_time:.3f} s)"
               f"  n-PSO {swarm.length:7.2f} m  auto / n-PSO {auto.length / swarm.length:.4f}")
+
+
+def _process_cpu(args: list[str]) -> float:
+    """CPU seconds (user + system) of one whole ``uavplan ARGS`` process, imports included."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, "-m", "uavplan", *args], capture_output=True, check=False,
+                   env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _process_ratio() -> None:
+    """Issue 16's goal, as processes: the default ``uavplan plan`` of case 10 (a path, no
+    mission file) against the paper's n-PSO at 200 x 150, whole-process CPU, best of
+    :data:`REPEATS` each (goal: ratio <= 0.25)."""
+    default = min(_process_cpu(["plan", str(CASE10), "-q"]) for _ in range(REPEATS))
+    swarm = min(_process_cpu(["plan", str(CASE10), "-q", "-a", "npso", "--particles", "200",
+                              "--iterations", "150"]) for _ in range(REPEATS))
+    print(f"  processes: uavplan plan {default:.2f} s CPU, -a npso 200 x 150 {swarm:.2f} s CPU;"
+          f" default / n-PSO {default / swarm:.3f} (goal <= 0.25)")
 
 
 def _row(label: str, scene: Scenario, export: bool = False, **options) -> float:

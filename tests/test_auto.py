@@ -12,8 +12,8 @@ from conftest import scene, walled_scene
 
 import uavplan.planning.auto as auto
 from uavplan.cli import main
-from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
+from uavplan.mission.settings import ExportSettings
 from uavplan.planning.cruise import CruiseRoute
 from uavplan.planning.exact import planar_optimum
 from uavplan.planning.flyable import required_clearance

@@ -9,11 +9,26 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import click
 import pytest
 
 from uavplan.cli import SUMMARIES, main
+
+CASE10 = str(Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json")
+DEFAULT_PLAN_MODULES = {  # the default plan path, stage by stage (issue 16)
+    "uavplan", "uavplan.cli", "uavplan.cli.common", "uavplan.cli.plan",
+    "uavplan.core", "uavplan.core.errors", "uavplan.core.fileio", "uavplan.core.jsonfields",
+    "uavplan.world", "uavplan.world.fields", "uavplan.world.geodesy", "uavplan.world.scenario",
+    "uavplan.world.zones",
+    "uavplan.planning", "uavplan.planning.auto", "uavplan.planning.columns",
+    "uavplan.planning.cost", "uavplan.planning.cruise", "uavplan.planning.exact",
+    "uavplan.planning.flyable", "uavplan.planning.planner", "uavplan.planning.result",
+    "uavplan.planning.taut",
+    "uavplan.mission", "uavplan.mission.settings", "uavplan.mission.tracking",
+    "uavplan.link", "uavplan.link.url",
+}
 
 
 def _imported_after(code: str) -> set[str]:
@@ -32,7 +47,44 @@ def test_cli_entry_imports_no_numpy_scipy_or_pymavlink():
 def test_commands_that_do_not_plan_do_not_import_scipy(command):
     modules = _imported_after(f"import uavplan, uavplan.cli.{command}")
     assert "scipy" not in modules
-    assert "uavplan.planning.planner" not in modules
+    assert "uavplan.planning.planner" not in modules and not SWARM & modules
+
+
+def _imported_by_command(*args: str) -> set[str]:
+    """Every module a whole ``uavplan ARGS`` process imported (it runs to its exit)."""
+    return _imported_after(
+        "import runpy, sys\n"
+        f"sys.argv = ['uavplan', *{list(args)!r}]\n"
+        "try:\n    runpy.run_module('uavplan', run_name='__main__')\n"
+        "except SystemExit:\n    pass"
+    )
+
+
+SWARM = {"uavplan.planning.swarm", "uavplan.planning.spline", "uavplan.planning.pso",
+         "scipy.interpolate"}
+
+
+def test_default_plan_imports_only_the_default_pipeline():
+    """Issue 16: the default plan of case 10 (a path, no mission) imports the world, the
+    exact pipeline and scipy.sparse, but no swarm, no scipy.interpolate, no pymavlink,
+    no uploader and no matplotlib."""
+    modules = _imported_by_command("plan", CASE10, "-q")
+    assert "uavplan.planning.auto" in modules and "scipy.sparse.csgraph" in modules
+    assert not (SWARM | {"pymavlink", "uavplan.link.upload", "uavplan.mission.item",
+                         "uavplan.view.plot", "matplotlib", "mavsdk"}) & modules
+    uavplan_modules = {m for m in modules if m.startswith("uavplan")}
+    assert uavplan_modules == DEFAULT_PLAN_MODULES
+
+
+def test_a_swarm_plan_imports_the_swarm_and_a_mission_the_mission_stage(tmp_path):
+    """The lazy imports are the ones that run: -a npso brings the swarm, -o .plan the
+    mission formats and pymavlink (and no uploader without --upload)."""
+    modules = _imported_by_command("plan", CASE10, "-q", "-a", "npso", "--iterations", "2")
+    assert SWARM <= modules
+    modules = _imported_by_command("plan", CASE10, "-q", "-o", str(tmp_path / "m.plan"))
+    assert (tmp_path / "m.plan").exists()
+    assert {"uavplan.mission.export", "uavplan.mission.formats.qgc_plan", "pymavlink"} <= modules
+    assert not (SWARM | {"uavplan.link.upload"}) & modules
 
 
 def test_plan_command_module_defers_the_planner_to_the_run():

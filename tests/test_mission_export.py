@@ -18,12 +18,13 @@ from scenes import random_scene
 from uavplan import parse_scenario, plan
 from uavplan.cli import main
 from uavplan.core.errors import InputError, UnsafeMissionError
-from uavplan.mission.build import ExportSettings, build_mission
+from uavplan.mission.build import build_mission
 from uavplan.mission.export import export_mission
 from uavplan.mission.fence import cylinder_entered
 from uavplan.mission.formats import write_mission
 from uavplan.mission.item import MissionItem, deg_to_e7
 from uavplan.mission.safety import HARMLESS_COMMANDS, assess, ensure_safe, flown_route
+from uavplan.mission.settings import ExportSettings
 from uavplan.planning.flyable import BlockedColumnError
 from uavplan.world.geodesy import local2geodetic
 

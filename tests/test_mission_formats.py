@@ -14,12 +14,11 @@ from pymavlink import mavwp
 from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan import parse_scenario, plan
-from uavplan.mission import Mission, MissionItem
-from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import MissionFileError, qgc_plan, read_mission, write_mission
-from uavplan.mission.item import deg_to_e7
-from uavplan.mission.model import Home
+from uavplan.mission.item import MissionItem, deg_to_e7
+from uavplan.mission.model import Home, Mission
+from uavplan.mission.settings import ExportSettings
 
 # Files store the float-coordinate frames; MISSION_ITEM_INT uses the _INT ones.
 INT_FRAME = {mavlink.MAV_FRAME_GLOBAL: mavlink.MAV_FRAME_GLOBAL_INT,

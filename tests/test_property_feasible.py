@@ -21,8 +21,8 @@ from independent import file_legs, point_segment_distance
 
 from uavplan import parse_scenario, plan
 from uavplan.cli import main
-from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
+from uavplan.mission.settings import ExportSettings
 from uavplan.planning.flyable import BlockedColumnError
 
 ORIGIN = {"lat": 47.397742, "lon": 8.545594, "alt": 488.0}

@@ -13,10 +13,11 @@ from conftest import scene
 
 from uavplan.cli import main
 from uavplan.core.errors import ScenarioError
-from uavplan.mission.build import ExportSettings, build_mission
+from uavplan.mission.build import build_mission
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import geojson
 from uavplan.mission.safety import ensure_safe
+from uavplan.mission.settings import ExportSettings
 from uavplan.world.geodesy import local2geodetic
 from uavplan.world.scenario import MAX_ZONE_NAME, Origin, load_scenario, parse_scenario, zone_label
 from uavplan.world.zonefiles import read_airspace, zone_name

@@ -16,10 +16,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from uavplan import parse_scenario
 from uavplan.cli import main
 from uavplan.core.errors import ScenarioError
-from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.safety import flown_route
+from uavplan.mission.settings import ExportSettings
 from uavplan.planning.planner import plan
 from uavplan.world.geodesy import geodetic2local
 from uavplan.world.zones import Cylinders, Prisms

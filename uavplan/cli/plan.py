@@ -12,12 +12,9 @@ from ..core.errors import InputError, NoFeasiblePathError
 from ..core.fileio import check_writable, write_atomic
 from ..core.jsonfields import json_text
 from ..link.url import parse_url
-from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
-from ..mission.export import export_mission
-from ..mission.formats import WRITABLE_SUFFIXES, write_mission
+from ..mission.settings import END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..planning.flyable import ROUNDING_MARGIN
-from ..view.plot import pyplot, save_plan_figure
 from ..world.scenario import (
     ALGORITHMS,
     MAX_LENGTH,
@@ -26,9 +23,7 @@ from ..world.scenario import (
     PLANNER_MINIMA,
 )
 from .common import FiniteRange, airspace_options, load_with_airspace, progress_bar, report_errors
-from .upload import upload_and_report
 
-OUTPUT_SUFFIXES = (".json", *WRITABLE_SUFFIXES)
 MAX_SPEED = 100.0  # m/s, --speed (360 km/h)
 MAX_ACCEPTANCE_RADIUS = 1000.0  # m
 MAX_MISSION_ITEMS = 65534  # MISSION_COUNT is uint16, and ArduPilot adds home at seq 0
@@ -109,12 +104,17 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
       uavplan plan missions/irchel-park.json --firmware px4 --geofence -o irchel.plan
       uavplan plan missions/irchel-park.json --plot irchel.png
     """
+    # Each output's machinery (the mission formats and pymavlink, the uploader, matplotlib)
+    # is imported only when that output is asked for: a path needs none of them.
     suffix = output.suffix.lower() if output is not None else None
-    if output is not None and suffix not in OUTPUT_SUFFIXES:
-        raise InputError(
-            f"{output}: unknown output format {output.suffix or '(none)'!r}"
-            f" (use {', '.join(OUTPUT_SUFFIXES)})"
-        )
+    if suffix not in (None, ".json"):
+        from ..mission.formats import WRITABLE_SUFFIXES
+
+        if suffix not in WRITABLE_SUFFIXES:
+            raise InputError(
+                f"{output}: unknown output format {output.suffix or '(none)'!r}"
+                f" (use {', '.join(('.json', *WRITABLE_SUFFIXES))})"
+            )
     vehicle_url = parse_url(upload_url) if upload_url else None
     if vehicle_url is not None and suffix in (None, ".json"):
         raise InputError("--upload needs a mission output: -o NAME.plan or -o NAME.waypoints")
@@ -134,6 +134,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         if target is not None:
             check_writable(target)
     if plot is not None:
+        from ..view.plot import pyplot
+
         pyplot()
     # The planner is imported here, not at start-up; a swarm (and scipy.interpolate) only
     # when one runs, before its clock starts: the reported time is planning only.
@@ -164,14 +166,20 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     if suffix not in (None, ".json"):  # check every flown leg before anything is written
         settings = ExportSettings(end=end, speed=speed, acceptance_radius=acceptance_radius,
                                   tolerance=tolerance, max_items=max_items, firmware=firmware)
+        from ..mission.export import export_mission
+
         exported = export_mission(result.path, result.scenario, settings, geofence)
     if plot is not None:
+        from ..view.plot import save_plan_figure
+
         save_plan_figure(result, plot)
     if suffix == ".json":
         write_atomic(output, json_text(result.to_dict(), indent=1))
         if not quiet:
             click.echo(f"wrote {output}", err=True)
     elif exported is not None:
+        from ..mission.formats import write_mission
+
         write_mission(output, exported.mission, result.scenario)
         if not quiet:
             for line in exported.warnings():
@@ -186,6 +194,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
                 err=True,
             )
         if vehicle_url is not None:
+            from .upload import upload_and_report
+
             whole_plan = suffix == ".plan"  # .waypoints hold no fence or rally
             upload_and_report(exported.mission, vehicle_url, quiet=quiet, fence=whole_plan,
                               rally=whole_plan)

@@ -1,6 +1,2 @@
-"""Missions: MAVLink mission items and the files that hold them."""
-
-from .item import MissionItem
-from .model import Mission
-
-__all__ = ["Mission", "MissionItem"]
+"""Missions: MAVLink mission items (:mod:`.item`, :mod:`.model`), their reduction, safety
+check and fence, and the files that hold them (:mod:`.formats`)."""

@@ -23,7 +23,6 @@ Conventions:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,24 +44,11 @@ from .item import (
 )
 from .model import Home, Mission
 from .reduce import reduce_path
+from .settings import END_ACTIONS, FIRMWARES, ExportSettings
 
-END_ACTIONS = ("rtl", "land", "loiter", "none")
-FIRMWARES = ("ardupilot", "px4")
 QUANTISATION_MARGIN = ROUNDING_MARGIN  # m, 0.02: the planner's feasibility uses the same
 _SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1
 _THROTTLE_UNCHANGED = -1.0  # DO_CHANGE_SPEED param3
-
-
-@dataclass(frozen=True)
-class ExportSettings:
-    """How a path becomes a mission. Metres and metres per second."""
-
-    end: str = "land"  # one of END_ACTIONS; land keeps every flown leg checked
-    speed: float | None = None  # ground speed set after takeoff; None keeps the vehicle's
-    acceptance_radius: float = 1.0  # waypoint param2
-    tolerance: float = 1.0  # largest distance of a leg from the smoothed path
-    max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
-    firmware: str = "ardupilot"  # one of FIRMWARES
 
 
 def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings) -> Mission:

@@ -8,11 +8,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..world.scenario import Scenario
-from .build import ExportSettings, build_mission
+from .build import build_mission
 from .fence import exclusion_fence
 from .item import MAV_CMD_NAV_WAYPOINT
 from .model import Mission
 from .safety import SafetyReport, ensure_safe
+from .settings import ExportSettings
 
 
 @dataclass
