@@ -20,7 +20,7 @@ import threading
 import time
 from typing import Any
 
-from ..mission.item import MissionItem
+from uavplan.mission.item import MissionItem
 
 ITEM_FIELDS = (
     "seq", "frame", "command", "current", "autocontinue", "param1", "param2",

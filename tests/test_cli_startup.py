@@ -80,7 +80,7 @@ def test_a_swarm_plan_imports_the_swarm_and_a_mission_the_mission_stage(tmp_path
     """The lazy imports are the ones that run: -a npso brings the swarm, -o .plan the
     mission formats and pymavlink (and no uploader without --upload)."""
     modules = _imported_by_command("plan", CASE10, "-q", "-a", "npso", "--iterations", "2")
-    assert SWARM <= modules
+    assert modules >= SWARM
     modules = _imported_by_command("plan", CASE10, "-q", "-o", str(tmp_path / "m.plan"))
     assert (tmp_path / "m.plan").exists()
     assert {"uavplan.mission.export", "uavplan.mission.formats.qgc_plan", "pymavlink"} <= modules
