@@ -6,7 +6,7 @@ stored lists back on download, so uploads can be verified against it. It exits
 when its stdin closes. Used by the tests and scripts; to try ``uavplan upload``
 by hand::
 
-    python -m sim_vehicle 14550 &
+    python tests/sim_vehicle.py 14550 &
     uavplan upload mission.plan --connect udpout:127.0.0.1:14550
 """
 
@@ -63,7 +63,7 @@ class SimVehicle:
             self.port = free_udp_port()
         self._ready.clear()
         self._process = subprocess.Popen(
-            [sys.executable, "-m", "sim_vehicle", str(self.port)],
+            [sys.executable, __file__, str(self.port)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
             text=True, bufsize=1,
         )
