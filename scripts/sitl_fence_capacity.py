@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 import sitl  # noqa: E402
 
-from uavplan.errors import LinkTimeoutError, VehicleRejectedError  # noqa: E402
+from uavplan.core.errors import LinkTimeoutError, VehicleRejectedError  # noqa: E402
 from uavplan.link.deadline import Deadline  # noqa: E402
 from uavplan.link.storage import FENCE_STORES  # noqa: E402
 from uavplan.link.upload import open_vehicle  # noqa: E402

@@ -6,11 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from uavplan.mission.build import ExportSettings
+from uavplan.link.storage import FENCE_STORES
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import write_mission
+from uavplan.mission.settings import ExportSettings
 from uavplan.mission.tracking import track_margin, with_track_margin
-from uavplan.scenario import parse_scenario
+from uavplan.world.scenario import parse_scenario
 
 
 def random_scene(seed: int, n_nfz: int = 45, size=(400.0, 400.0, 80.0), clearance=2.0) -> dict:
@@ -74,6 +75,7 @@ def export_straight(data: dict, firmware: str, out: Path, margin: float | None =
     s = with_track_margin(parse_scenario(data), margin)
     path = np.linspace(s.start, s.goal, 20)
     settings = ExportSettings(firmware=firmware, track_margin=margin)
-    exported = export_mission(path, s, settings, geofence=True)
+    exported = export_mission(path, s, settings, geofence=True,
+                              fence_store=FENCE_STORES.get(firmware))
     write_mission(out, exported.mission, s)
     return exported.warnings()

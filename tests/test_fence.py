@@ -23,12 +23,13 @@ from scenes import export_straight, zones_beside_line
 from upload_support import fence_circles
 
 from uavplan.cli import main
-from uavplan.mission.build import ExportSettings
+from uavplan.link.storage import FENCE_STORES
 from uavplan.mission.export import export_mission
 from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.item import MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
+from uavplan.mission.settings import ExportSettings
 from uavplan.mission.tracking import with_track_margin
-from uavplan.scenario import parse_scenario
+from uavplan.world.scenario import parse_scenario
 
 TRACK_MARGIN = {"ardupilot": 1.5, "px4": 2.0}  # README "Track margin", the defaults
 
@@ -187,7 +188,7 @@ def test_every_fence_keeps_the_margin_and_what_may_be_fenced_is(case, tmp_path_f
     s = with_track_margin(parse_scenario(data), margin)
     path = np.linspace(s.start, s.goal, 5)
     exported = export_mission(path, s, ExportSettings(firmware=firmware, track_margin=margin),
-                              geofence=True)
+                              geofence=True, fence_store=FENCE_STORES[firmware])
     write_mission(out, exported.mission, s)
     doc = json.loads(out.read_text())
     legs = file_legs(out, ".plan", data["origin"])
@@ -225,7 +226,7 @@ def test_check_says_when_a_files_fence_lies_within_the_track_margin(write_scene,
                         BESIDE_LINE["origin"])
     assert "circle at item" in near and "within the 1.5 m track margin" in near
     said = float(near.split(" lies ")[1].split(" m ")[0])
-    assert 0.0 <= said - oracle[0] < 0.06  # the oracle: a lower bound within its 0.1 m step
+    assert abs(said - oracle[0]) < 0.02  # uavplan's figure is less the column's lean
     assert sum("a leg crosses the circle" in n for n in notes) == sum(g < 0 for g in oracle)
     assert any("polygon at items 0-3 lies 0.8" in n for n in notes)
     assert any("holds at most 70 fence items in 560 bytes" in n

@@ -1,8 +1,9 @@
 """uavplan: PSO path planning for drones, exported as autopilot missions.
 
 The public names are imported on first use (``uavplan.plan`` pulls in numpy and
-scipy.interpolate, ~0.4 s), so ``import uavplan.cli`` and the commands that never
-plan (``--help``, ``check``, ``upload``, ``download``) start without them.
+scipy.sparse; a swarm, when one runs, scipy.interpolate), so ``import uavplan.cli`` and
+the commands that never plan (``--help``, ``check``, ``upload``, ``download``) start
+without them. The stages are laid out in docs/architecture.md.
 """
 
 from __future__ import annotations
@@ -11,12 +12,13 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .planner import PlanResult, plan
-    from .scenario import Scenario, load_scenario, parse_scenario
+    from .planning.planner import PlanResult, plan
+    from .world.scenario import Scenario, load_scenario, parse_scenario
 
 _HOMES = {
-    "PlanResult": "planner", "plan": "planner",
-    "Scenario": "scenario", "load_scenario": "scenario", "parse_scenario": "scenario",
+    "PlanResult": "planning.planner", "plan": "planning.planner",
+    "Scenario": "world.scenario", "load_scenario": "world.scenario",
+    "parse_scenario": "world.scenario",
 }
 
 __all__ = ["PlanResult", "Scenario", "load_scenario", "parse_scenario", "plan"]

@@ -6,14 +6,14 @@ from pathlib import Path
 
 import click
 
-from ..errors import UnsafeMissionError
+from ..core.errors import UnsafeMissionError
 from ..link.storage import FENCE_STORES, fence_shapes
 from ..mission.fence import fence_clearances
 from ..mission.formats import read_mission
 from ..mission.model import Mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
-from ..scenario import Scenario, load_scenario
+from ..world.scenario import Scenario, load_scenario
 from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
 
 

@@ -12,7 +12,7 @@ import time
 from collections import deque
 from typing import Any, NoReturn
 
-from ..errors import InputError, LinkTimeoutError
+from ..core.errors import InputError, LinkTimeoutError
 from .deadline import Deadline
 from .url import LinkUrl
 from .wire import autopilot_from_heartbeat

@@ -9,7 +9,8 @@ do, and the flown track strays from the legs by up to the track margin
 (climb and descent included) keeps the track margin from its footprint in plan view,
 plus the lean of the geodetic vertical from local z (:func:`column_lean`); an ordinary
 flight then never touches the fence. Of those, the zones nearest the path are fenced
-first while the autopilot's fence store holds them (:class:`uavplan.link.storage.FenceStore`);
+first while the autopilot's fence store holds them (:class:`FenceCapacity`, measured in
+:mod:`uavplan.link.storage`);
 a zone that does not fit is passed over for the next. The zones left out are returned so
 the caller can name them. Items are ordered as a ``.plan`` file and MAVSDK's importer
 give them back: polygon vertices first (``MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION``,
@@ -18,14 +19,15 @@ param1 = radius, m), each in zone order.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from ..geodesy import geodetic2local, local2geodetic
-from ..link.storage import FenceStore
-from ..scenario import Scenario
-from ..zones import Cylinders, Prisms, Spheres, Zones
+from ..world.geodesy import geodetic2local, local2geodetic
+from ..world.scenario import Scenario
+from ..world.zones import Cylinders, Prisms, Spheres, Zones
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
@@ -68,6 +70,24 @@ def column_lean(points: np.ndarray, scenario: Scenario) -> float:
     return float(shift.max()) * 1.1 + 0.01
 
 
+class FenceCapacity(Protocol):
+    """How much fence an autopilot holds (:class:`uavplan.link.storage.FenceStore`)."""
+
+    name: str
+
+    def holds(self, polygons: Sequence[int], circles: int) -> bool:
+        """Whether polygons of these vertex counts and ``circles`` circles fit."""
+        ...
+
+    def limit(self) -> str:
+        """What it holds, e.g. "at most 70 fence items in 560 bytes"."""
+        ...
+
+    def usage(self, fence: Sequence[MissionItem]) -> str:
+        """What ``fence`` takes, e.g. "54 items, 556 bytes"."""
+        ...
+
+
 @dataclass
 class ExclusionFence:
     """Fence items and the zones left out of them (indices into the scenario's zones)."""
@@ -78,7 +98,7 @@ class ExclusionFence:
 
 
 def exclusion_fence(route: FlownRoute, scenario: Scenario, margin: float,
-                    store: FenceStore | None = None) -> ExclusionFence:
+                    store: FenceCapacity | None = None) -> ExclusionFence:
     """Fence items for the zones every leg of ``route`` keeps ``margin`` (m, plan view)
     from, nearest the path first while ``store`` (None: no limit) holds them.
 
