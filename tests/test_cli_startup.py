@@ -64,16 +64,24 @@ SWARM = {"uavplan.planning.swarm", "uavplan.planning.spline", "uavplan.planning.
          "scipy.interpolate"}
 
 
+DEFAULT_PLAN_LIBRARIES = {"click", "numpy", "shapely", "scipy"}  # third-party, top level
+
+
 def test_default_plan_imports_only_the_default_pipeline():
     """Issue 16: the default plan of case 10 (a path, no mission) imports the world, the
-    exact pipeline and scipy.sparse, but no swarm, no scipy.interpolate, no pymavlink,
-    no uploader and no matplotlib."""
+    exact pipeline, numpy, shapely and scipy.sparse.csgraph (its Dijkstra), but no swarm,
+    no scipy.interpolate, no SLSQP (the route is taut already), no pymap3d (no geodetic
+    output), no pymavlink, no uploader and no matplotlib."""
     modules = _imported_by_command("plan", CASE10, "-q")
     assert "uavplan.planning.auto" in modules and "scipy.sparse.csgraph" in modules
-    assert not (SWARM | {"pymavlink", "uavplan.link.upload", "uavplan.mission.item",
-                         "uavplan.view.plot", "matplotlib", "mavsdk"}) & modules
+    assert not (SWARM | {"scipy.optimize", "pymap3d", "pymavlink", "uavplan.link.upload",
+                         "uavplan.mission.item", "uavplan.view.plot", "matplotlib",
+                         "mavsdk"}) & modules
     uavplan_modules = {m for m in modules if m.startswith("uavplan")}
     assert uavplan_modules == DEFAULT_PLAN_MODULES
+    not_libraries = set(sys.stdlib_module_names) | {"uavplan", "cython_runtime"}  # Cython's
+    libraries = {m.split(".")[0] for m in modules} - not_libraries
+    assert {m for m in libraries if not m.startswith("_")} == DEFAULT_PLAN_LIBRARIES
 
 
 def test_a_swarm_plan_imports_the_swarm_and_a_mission_the_mission_stage(tmp_path):

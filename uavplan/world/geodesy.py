@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pymap3d
 
 
 @dataclass(frozen=True)
@@ -25,6 +24,8 @@ class Origin:
 
 def local2geodetic(points: np.ndarray, origin: Origin) -> np.ndarray:
     """Local ENU points (N, 3) m -> (N, 3) of latitude deg, longitude deg, altitude m."""
+    import pymap3d  # ~0.05 s (astropy, dateutil probes): not for a plan that writes no mission
+
     points = np.atleast_2d(np.asarray(points, dtype=float))
     lat, lon, alt = pymap3d.enu2geodetic(
         points[:, 0], points[:, 1], points[:, 2], origin.lat, origin.lon, origin.alt
@@ -34,6 +35,8 @@ def local2geodetic(points: np.ndarray, origin: Origin) -> np.ndarray:
 
 def geodetic2local(coords: np.ndarray, origin: Origin) -> np.ndarray:
     """(N, 3) of latitude deg, longitude deg, altitude m -> local ENU points (N, 3) m."""
+    import pymap3d
+
     coords = np.atleast_2d(np.asarray(coords, dtype=float))
     east, north, up = pymap3d.geodetic2enu(
         coords[:, 0], coords[:, 1], coords[:, 2], origin.lat, origin.lon, origin.alt
