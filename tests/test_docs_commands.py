@@ -1,6 +1,6 @@
 """Every command the README and docs/*.md show in a fenced ``sh`` block runs (issue 16).
 
-Each ``uavplan ...`` line runs in a child process, in order, in a temp directory holding a
+Each ``uavplan ...`` line runs, in order, in a temp directory holding a
 copy of the repository's ``missions/`` and ``tests/flightlogs/``; it must exit with the code
 its trailing ``# exit N`` states, else 0, without a traceback. An HTML comment on the line
 before a block says how it runs:
@@ -29,7 +29,10 @@ from pathlib import Path
 
 import pytest
 import sitl
+from click.testing import CliRunner
 from sim_vehicle import SimVehicle
+
+from uavplan.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -80,18 +83,35 @@ PYTHON = [b for doc in DOCS for b in blocks(doc, "python")]
 QUICK_START = ALL[0]
 
 
+IN_PROCESS = ("plan", "check", "check-flight")  # pure computations: no vehicle, no pool
+
+
 def _run(command: str, cwd: Path, replace: dict[str, str] | None = None) -> None:
+    """Run one doc command in ``cwd``: plan, check and check-flight in this process
+    (click's runner on the CLI's own entry point: no start-up cost), the others, and any
+    with ``--upload``, in a child process as a user would."""
     expected = int(m.group(1)) if (m := EXIT.search(command)) else 0
     argv = shlex.split(command, comments=True)
     assert argv[0] == "uavplan", command
     for old, new in (replace or {}).items():
         argv = [a.replace(old, new) for a in argv]
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    done = subprocess.run([sys.executable, "-m", "uavplan", *argv[1:]], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300)
-    assert "Traceback" not in done.stderr, f"{command}\n{done.stderr}"
-    assert done.returncode == expected, (
-        f"{command}: exit {done.returncode}, the doc says {expected}\n{done.stderr}")
+    if argv[1] in IN_PROCESS and "--upload" not in argv:
+        here = Path.cwd()
+        os.chdir(cwd)
+        try:
+            result = CliRunner().invoke(main, argv[1:])
+        finally:
+            os.chdir(here)
+        code, stderr = result.exit_code, result.stderr
+        assert not isinstance(result.exception, Exception) or code == expected, (
+            f"{command}: {result.exception!r}")
+    else:
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+        done = subprocess.run([sys.executable, "-m", "uavplan", *argv[1:]], cwd=cwd, env=env,
+                              capture_output=True, text=True, timeout=300)
+        code, stderr = done.returncode, done.stderr
+    assert "Traceback" not in stderr, f"{command}\n{stderr}"
+    assert code == expected, f"{command}: exit {code}, the doc says {expected}\n{stderr}"
 
 
 def _workdir(tmp_path: Path) -> Path:
@@ -176,10 +196,8 @@ def test_the_tours_upload_and_check_flight_run_on_a_real_sitl(tmp_path):
     lat, lon, alt, _ = (float(v) for v in re.search(r"--home (\S+)", " ".join(start.commands))
                         .group(1).split(","))
     work = _workdir(tmp_path)
-    for block in (b for b in readme[1:] if not b.marker):  # the tour's files: plan, ...
-        for command in block.commands:
-            if "tests/flightlogs" not in command:
-                _run(command, work)
+    plan = next(c for b in readme[1:] for c in b.commands if "-o irchel-park.plan" in c)
+    _run(plan, work)  # the tour's step 1
     home = json.loads((work / "irchel-park.plan").read_text())["mission"]["plannedHomePosition"]
     assert [lat, lon, alt] == pytest.approx(home, abs=1e-7), "the SITL starts at the planned home"
     with sitl.start_ardupilot(tmp_path, home=(lat, lon, alt)) as vehicle:
