@@ -211,3 +211,12 @@ def test_the_tours_upload_and_check_flight_run_on_a_real_sitl(tmp_path):
     for block in flight:
         for command in block.commands:
             _run(command, work, {SITL_LOGS: logs})
+
+
+def test_every_relative_link_of_the_docs_names_a_file():
+    for doc in DOCS:
+        for target in re.findall(r"\]\(([^)\s]+)\)", doc.read_text()):
+            if "://" in target:
+                continue
+            path = target.split("#")[0]
+            assert not path or (doc.parent / path).exists(), f"{doc.name}: {target}"
