@@ -14,18 +14,24 @@
   u16 size, u8 type, payload.
 
 A *flight* is an (N, 5) array of time since boot s, lat deg, lon deg, alt m AMSL,
-altitude above home m.
+altitude above home m, at the resolution the logs record (1e-7 deg, 1 mm): the
+committed fixtures are then the same bytes wherever they are written, although
+pymap3d's floating-point results differ in the last bit between machines (numpy's
+trigonometry is vectorised differently per CPU: the ULog fixture, which stores
+doubles, once differed in one latitude and one longitude by 1 ulp).
 """
 
 from __future__ import annotations
 
+import json
 import struct
 from pathlib import Path
 
 import numpy as np
+import pymap3d
+from independent import file_legs
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uavplan.geodesy import local2geodetic
 from uavplan.scenario import Origin
 
 BOOT_UNIX = 1_760_000_000.0  # s: the UNIX time the simulated autopilot booted
@@ -45,9 +51,11 @@ def fly(waypoints: np.ndarray, origin: Origin, speed: float = 5.0, rate: float =
     times = np.arange(0.0, arrive[-1] + wait, 1.0 / rate) + 3.0  # boots 3 s before the log
     local = np.column_stack([np.interp(times - 3.0, arrive, waypoints[:, i]) for i in range(3)])
     local[:, 2] += ground - waypoints[0, 2]
-    geo = local2geodetic(local, origin)
-    home = geo[0, 2] if home_alt is None else home_alt
-    return np.column_stack([times, geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 2] - home])
+    lat, lon, alt = pymap3d.enu2geodetic(local[:, 0], local[:, 1], local[:, 2],
+                                         origin.lat, origin.lon, origin.alt)
+    lat, lon, alt = np.round(lat, 7), np.round(lon, 7), np.round(alt, 3)
+    home = alt[0] if home_alt is None else home_alt
+    return np.column_stack([times, lat, lon, alt, np.round(alt - home, 3)])
 
 
 def write_tlog(path: Path, flight: np.ndarray, system: int = 1, component: int = 1,
@@ -109,7 +117,7 @@ def write_ulog(path: Path, flight: np.ndarray, home: bool = True) -> None:
     if home:
         out += _ulog_message(b"A", struct.pack("<BH", 0, 1) + b"home_position")
         first = flight[0]
-        out += _ulog_message(b"D", struct.pack("<HQddfB", 1, int(first[0] * 1e6) - 1,
+        out += _ulog_message(b"D", struct.pack("<HQddfB", 1, int(round(first[0] * 1e6)) - 1,
                                                first[1], first[2], first[3] - first[4], 1))
     for t, lat, lon, alt, _rel in flight:
         out += _ulog_message(b"D", struct.pack("<HQddff", 0, int(round(t * 1e6)), lat, lon,
@@ -135,17 +143,16 @@ FIXTURES = {
 
 
 def fixture_flight(name: str) -> np.ndarray:
-    """The flight of fixture ``name`` (see :data:`FIXTURES`)."""
-    from uavplan.mission.formats import read_mission
-    from uavplan.mission.safety import flown_route
-    from uavplan.scenario import load_scenario
+    """The flight of fixture ``name`` (see :data:`FIXTURES`).
 
-    scenario = load_scenario(ROOT / "missions" / "irchel-park.json")
+    Built without uavplan's code (the mission's legs by ``tests/independent.py``,
+    geodesy by pymap3d), so a change there does not change the fixtures.
+    """
+    origin = json.loads((ROOT / "missions" / "irchel-park.json").read_text())["origin"]
     route = FIXTURES[name]
     if route is None:
-        route = flown_route(read_mission(FLOWN / "flown-irchel-park.waypoints"),
-                            scenario).points
-    return fly(np.array(route, dtype=float), scenario.origin)
+        route = file_legs(FLOWN / "flown-irchel-park.waypoints", ".waypoints", origin)
+    return fly(np.array(route, dtype=float), Origin(**origin))
 
 
 def write_fixtures(folder: Path) -> list[Path]:
