@@ -404,13 +404,27 @@ def test_a_log_without_positions_names_the_message(tmp_path, monkeypatch):
     _one_error_line(run(nofix, IRCHEL), "nofix.ulg", "vehicle_global_position", "no fix")
 
 
-def test_a_reboot_inside_the_log_is_refused(tmp_path, monkeypatch):
+@pytest.mark.parametrize("suffix", [".tlog", ".bin"])
+def test_a_reboot_splits_the_log_into_flights_each_judged(tmp_path, monkeypatch, suffix):
+    """Two flights in one log, the clock restarting between them: each judged, exit = worst."""
     monkeypatch.chdir(ROOT)
-    flight = fixture_flight("clean")
-    flight[600:, 0] -= flight[600, 0] - 2.0  # boots again: time since boot starts over
-    log = tmp_path / "reboot.bin"
-    write_dataflash(log, flight)
-    _one_error_line(run(log, IRCHEL), "reboot.bin", "rebooted")
+    clean, bad = fixture_flight("clean"), fixture_flight("nfz")
+    bad[:, 0] -= bad[0, 0] - 1.5  # boots again: time since boot starts over at 1.5 s
+    both = tmp_path / f"two{suffix}"
+    WRITERS[suffix](both, np.vstack([clean, bad]))
+    result = run(both, IRCHEL)
+    assert result.exit_code == 4, result.output
+    heads = [x for x in result.stdout.splitlines() if x.startswith(str(both))]
+    assert [h.split(": ")[1] for h in heads] == ["flight 1 of 2", "flight 2 of 2"]
+    unsafe = [x for x in result.stdout.splitlines() if x.startswith("UNSAFE")]
+    assert unsafe and all(x.startswith("UNSAFE flight 2: track enters nfz[") for x in unsafe)
+    twice = tmp_path / f"twice{suffix}"
+    again = clean.copy()
+    again[:, 0] -= again[0, 0] - 1.5
+    WRITERS[suffix](twice, np.vstack([clean, again]))
+    result = run(twice, IRCHEL)
+    assert result.exit_code == 0, result.output
+    assert result.stdout.count("bounds: inside throughout") == 2
 
 
 def test_positions_of_a_second_system_are_ignored(tmp_path, monkeypatch):

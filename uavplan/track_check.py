@@ -12,11 +12,21 @@ Altitude (``altitude``):
   planned home altitude, else ``origin.alt``): right when the vehicle armed on the
   ground at the planned home.
 
-Only the airborne part is judged: from the last sample before the first one more
-than :data:`AIRBORNE_HEIGHT` above the start ground to the first sample after the
-last such one, so no airborne stretch between samples is left out. Height above the
-start ground is the log's relative altitude (above home, which autopilots set where
-they arm) when it has one for every sample, else altitude minus the first sample's.
+Glitches first (:mod:`uavplan.flight.glitches`): a sample that jumps farther than
+any vehicle flies and back again (or a position the reader found impossible) is not
+judged and is reported with its time; a jump the following samples agree with cuts
+the track into pieces judged one by one.
+
+Only the airborne part of each piece is judged: from the last sample before the
+first one more than :data:`AIRBORNE_HEIGHT` above the start ground to the first
+sample after the last such one, so no airborne stretch between samples is left out.
+Height above the start ground is the log's relative altitude (above home, which
+autopilots set where they arm) and, with ``altitude="amsl"``, also the judged AMSL
+altitude minus the piece's first sample's: airborne when either says so, so the
+altitude judged always decides too. A flight whose last sample is more than
+:data:`GROUND_TOLERANCE` above its start ground (relative altitude where the log
+has it) did not land in the log, and one whose first sample is that far above home
+took off before it: what was flown outside the log cannot be verified, a problem.
 
 In that window:
 
@@ -24,10 +34,15 @@ In that window:
   along the polyline, with its time and position;
 - every zone entry (clearance < 0) has the times the track goes in and out, found by
   bisection on the same distance;
-- time outside the bounds box is exact along the polyline. A box whose floor is at or
-  below the ground (``bounds.min[2] <= 0``) tolerates :data:`GROUND_TOLERANCE` below
-  z = 0 (position estimates scatter around the ground at take-off and landing); a
-  planar scenario's box has no height and is judged in x and y only.
+- time outside the bounds box is exact along the polyline; a planar scenario's box
+  has no height and is judged in x and y only.
+- ground noise: GPS and baro altitudes of a vehicle on the ground scatter by a metre
+  or two. One tolerance, :data:`GROUND_TOLERANCE`, holds for every floor at or below
+  the ground (z <= 0): the bounds box's and each cylinder's and prism's are taken
+  that much lower, so a vehicle standing in a ground-floored zone's footprint is
+  inside it whatever its altitude noise.
+- samples on the ground (outside the judged window) inside a zone are reported apart,
+  as "on the ground inside" the zone with their times, not as entries.
 - with a planned route (:func:`uavplan.mission.safety.flown_route`), the largest
   horizontal and 3D distance of the track from it, evaluated every
   :data:`DEVIATION_STEP` along the track (distance is 1-Lipschitz, so within half a
@@ -39,11 +54,12 @@ segment-sphere distance.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import InputError
+from .flight.glitches import Glitch, Step, clean
 from .flightlog import Track
 from .geodesy import geodetic2local
 from .mission.safety import CLEARANCE_SLACK
@@ -52,7 +68,7 @@ from .zones import segment_squared_distances
 
 ALTITUDES = ("amsl", "relative")
 AIRBORNE_HEIGHT = 0.5  # m above the start ground: lower samples are on the ground
-GROUND_TOLERANCE = 0.5  # m below z = 0 a box floor at the ground tolerates
+GROUND_TOLERANCE = 2.0  # m: altitude noise on the ground; floors at z <= 0 reach this far down
 DEVIATION_STEP = 0.2  # m: track spacing at which the route deviation is evaluated
 _CHUNK = 1_000_000  # (segment, zone) pairs per distance call
 _REFINE = 16  # sub-segments per refinement round of the closest point
@@ -94,6 +110,16 @@ class BoundsExcursion:
 
 
 @dataclass(frozen=True)
+class GroundStay:
+    """Samples standing (outside the judged window) inside a zone's footprint."""
+
+    zone: int
+    time_in: float  # s, first such sample
+    time_out: float  # s, last such sample
+    samples: int
+
+
+@dataclass(frozen=True)
 class Deviation:
     """Largest distance of the track from the planned route: m, s since boot."""
 
@@ -111,7 +137,7 @@ class FlightReport:
     altitude: str  # "amsl" or "relative"
     home_alt: float  # m AMSL the relative altitude is added to ("relative" only)
     points: np.ndarray  # (N, 3) the whole track, local ENU m
-    airborne: slice | None  # the judged samples; None when the vehicle never flew
+    airborne: np.ndarray | None  # indices of the judged samples; None: the vehicle never flew
     length: float  # m flown in the judged window
     zones: list[ZoneClearance]
     entries: list[ZoneEntry]
@@ -121,6 +147,10 @@ class FlightReport:
     deviation: Deviation | None = None
     notes: list[str] = field(default_factory=list)
     zone_names: tuple[str | None, ...] = ()  # the scenario's, for messages (zone_label)
+    glitches: list[Glitch] = field(default_factory=list)
+    steps: list[Step] = field(default_factory=list)
+    ground: list[GroundStay] = field(default_factory=list)
+    unverified: list[tuple[float, str]] = field(default_factory=list)  # (time s, why)
 
     def zone_label(self, i: int) -> str:
         """``nfz[i]``, or ``nfz[i] "name"`` for a named zone."""
@@ -163,6 +193,7 @@ class FlightReport:
             found.append((z.time, f"track passes {self.zone_label(z.zone)} at t={z.time:.1f} s"
                                   f" (clearance {z.clearance:.2f} m, {self.required:g} m"
                                   " required)"))
+        found += self.unverified
         for x in self.excursions:
             found.append((x.time_out, f"track leaves the bounds at t={x.time_out:.1f} s and"
                                       f" is back at t={x.time_back:.1f} s ({x.distance:.2f} m"
@@ -206,19 +237,34 @@ def local_track(track: Track, scenario: Scenario, altitude: str = "amsl",
     return geodetic2local(np.column_stack([track.lat, track.lon, alt]), scenario.origin)
 
 
-def start_height(track: Track) -> np.ndarray:
-    """Height (N,), m, above the start ground: relative altitude, else altitude - first."""
-    if np.isfinite(track.relative_alt).all():
-        return track.relative_alt
-    return track.alt - track.alt[0]
+def start_height(track: Track, points: np.ndarray, piece: np.ndarray,
+                 altitude: str = "amsl") -> np.ndarray:
+    """Height (n,), m, of the samples ``piece`` above the start ground (module docstring):
+    relative altitude and, under amsl, the local z above the piece's first sample's."""
+    relative = track.relative_alt[piece]
+    if altitude != "amsl":
+        return relative
+    return np.fmax(relative, points[piece, 2] - points[piece[0], 2])
 
 
-def airborne_window(track: Track) -> slice | None:
-    """The samples judged (module docstring), or None when no sample is airborne."""
-    up = np.nonzero(start_height(track) > AIRBORNE_HEIGHT)[0]
+def airborne_window(height: np.ndarray) -> slice | None:
+    """The samples judged (module docstring) of heights ``height``, or None."""
+    up = np.nonzero(height > AIRBORNE_HEIGHT)[0]
     if not len(up):
         return None
-    return slice(max(int(up[0]) - 1, 0), min(int(up[-1]) + 2, len(track)))
+    return slice(max(int(up[0]) - 1, 0), min(int(up[-1]) + 2, len(height)))
+
+
+def ground_floored(scenario: Scenario) -> Scenario:
+    """``scenario`` with every cylinder and prism floor at z <= 0 lowered to
+    -:data:`GROUND_TOLERANCE` (module docstring)."""
+    zones = scenario.zones
+    lowered = []
+    for shape in (zones.cylinders, zones.prisms):
+        floors = np.where(shape.floors <= 0, np.minimum(shape.floors, -GROUND_TOLERANCE),
+                          shape.floors)
+        lowered.append(replace(shape, floors=floors))
+    return replace(scenario, zones=replace(zones, cylinders=lowered[0], prisms=lowered[1]))
 
 
 def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
@@ -226,26 +272,96 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
     """Judge ``track`` against ``scenario`` (and, given, the planned ``route`` (m, 3) local m)."""
     home = scenario.origin.alt if home_alt is None else home_alt
     points = local_track(track, scenario, altitude, home)
-    window = airborne_window(track)
+    t = track.time
+    relative = np.nan_to_num(track.relative_alt, nan=0.0)  # glitches in it count too
+    cleaned = clean(np.column_stack([points, relative]), t)
+    glitches = [Glitch(time, 1, float("nan")) for time, _, _ in track.impossible]
+    glitches = sorted(glitches + cleaned.glitches, key=lambda g: g.time)
     notes = list(track.notes)
-    if window is None:
-        height = float(start_height(track).max())
+    judged_scenario = ground_floored(scenario)
+    windows, heights = [], []
+    for piece in cleaned.pieces:
+        height = start_height(track, points, piece, altitude)
+        heights.append((piece, height))
+        window = airborne_window(height)
+        if window is not None:
+            windows.append(piece[window])
+    unverified = _unverified(track, heights)
+    ground = _ground(points, t, cleaned.keep, windows, judged_scenario)
+    report = dict(glitches=glitches, steps=cleaned.steps, ground=ground,
+                  unverified=unverified)
+    if not windows:
+        height = max(float(np.nanmax(h)) for _, h in heights)
         notes.append(f"the vehicle never rose more than {AIRBORNE_HEIGHT:g} m above its start"
                      f" (largest height {height:.2f} m): nothing was flown to check")
         return FlightReport(track, altitude, home, points, None, 0.0, [], [], [], 0.0,
-                            scenario.clearance, None, notes, scenario.zone_names)
-    p, t = points[window], track.time[window]
-    if len(p) == 1:  # one airborne sample: a zero-length segment
-        p, t = np.repeat(p, 2, axis=0), np.repeat(t, 2)
-    length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
-    zones, entries = _zones(p, t, scenario)
-    excursions, outside, bounds_note = _bounds(p, t, scenario)
+                            scenario.clearance, None, notes, scenario.zone_names, **report)
+    zones: dict[int, ZoneClearance] = {}
+    entries, excursions, outside, length = [], [], 0.0, 0.0
+    for window in windows:
+        p, tw = points[window], t[window]
+        if len(p) == 1:  # one airborne sample: a zero-length segment
+            p, tw = np.repeat(p, 2, axis=0), np.repeat(tw, 2)
+        length += float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+        closest, found = _zones(p, tw, judged_scenario)
+        for z in closest:
+            if z.zone not in zones or z.clearance < zones[z.zone].clearance:
+                zones[z.zone] = z
+        entries += found
+        out, time_out, bounds_note = _bounds(p, tw, scenario)
+        excursions += out
+        outside += time_out
     if bounds_note:
         notes.append(bounds_note)
-    deviation = None if route is None else _deviation(p, t, route)
-    return FlightReport(track, altitude, home, points, window, length, zones, entries,
-                        excursions, outside, scenario.clearance, deviation, notes,
-                        scenario.zone_names)
+    deviation = None if route is None else _deviation(points[np.concatenate(windows)],
+                                                      t[np.concatenate(windows)], route)
+    return FlightReport(track, altitude, home, points, np.concatenate(windows), length,
+                        [zones[k] for k in sorted(zones)],
+                        sorted(entries, key=lambda e: e.time_in), excursions, outside,
+                        scenario.clearance, deviation, notes, scenario.zone_names, **report)
+
+
+def _unverified(track: Track, heights: list) -> list[tuple[float, str]]:
+    """Problems (time, text) of a log that starts or ends in the air (module docstring)."""
+    found = []
+    first, (last_piece, last_height) = heights[0][0][0], heights[-1]
+    end = float(track.relative_alt[last_piece[-1]])  # the autopilot's own, where it has it
+    if not np.isfinite(end):
+        end = float(last_height[-1])
+    if np.isfinite(end) and end > GROUND_TOLERANCE:
+        time = float(track.time[last_piece[-1]])
+        found.append((time, f"the log ends {end:.1f} m above the take-off ground at t={time:.1f}"
+                            " s: the vehicle had not landed; what it flew after the log"
+                            " cannot be verified"))
+    start = float(track.relative_alt[first])
+    if np.isfinite(start) and start > GROUND_TOLERANCE:
+        time = float(track.time[first])
+        found.append((time, f"the log starts {start:.1f} m above home at t={time:.1f} s: the"
+                            " vehicle took off before it; what it flew before the log cannot"
+                            " be verified"))
+    return found
+
+
+def _ground(points: np.ndarray, t: np.ndarray, keep: np.ndarray, windows: list,
+            scenario: Scenario) -> list[GroundStay]:
+    """Runs of kept samples outside every judged window that are inside a zone."""
+    if scenario.nfz_count == 0:
+        return []
+    standing = keep.copy()
+    for window in windows:
+        standing[window[0]:window[-1] + 1] = False
+    idx = np.flatnonzero(standing)
+    if not len(idx):
+        return []
+    inside = zone_clearance(points[idx], points[idx], scenario) < 0  # (n, zones)
+    stays = []
+    for zone in np.flatnonzero(inside.any(axis=0)):
+        mask = np.zeros(len(points), bool)
+        mask[idx[inside[:, zone]]] = True
+        for first, last in _runs(mask):
+            stays.append(GroundStay(int(zone), float(t[first]), float(t[last]),
+                                    int(mask[first:last + 1].sum())))
+    return sorted(stays, key=lambda g: g.time_in)
 
 
 def _zones(p: np.ndarray, t: np.ndarray,

@@ -9,7 +9,8 @@ import click
 import numpy as np
 
 from ..errors import UnsafeMissionError
-from ..flightlog import read_track
+from ..flight.glitches import MAX_SPEED
+from ..flightlog import SOURCES, read_flights
 from ..mission.formats import read_mission
 from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
@@ -62,7 +63,7 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     """
     loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
                                          quiet, loader=load_scenario)
-    track = read_track(log)
+    flights = read_flights(log)
     route = None
     home_alt = None
     notes: list[str] = []
@@ -74,22 +75,29 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
         if planned.return_seq is not None:
             notes.append(f"{mission_file}: the route ends at seq {planned.return_seq}"
                          " (return to launch): the flight home after it is not on the route")
-    report = check_track(track, loaded_scenario, altitude, home_alt, route)
-    if mission_file is not None and report.deviation is not None:
-        margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
-        if report.deviation.distance > margin:
-            notes.append(
-                f"the track strayed {report.deviation.distance:.2f} m from the mission's legs,"
-                f" more than the {margin:g} m track margin uavplan plans {mission.firmware}"
-                " missions with: plan this vehicle's missions with a larger --track-margin")
-    if not quiet:
-        for line in render(report, mission_file):
-            click.echo(line)
-        for note in notes:
-            click.echo(f"note: {note}")
-        for line in report.problems():
-            click.echo(f"UNSAFE {line}")
-    problems = report.problems()
+    problems: list[str] = []
+    for track in flights:
+        report = check_track(track, loaded_scenario, altitude, home_alt, route)
+        mine = list(notes)
+        if mission_file is not None and report.deviation is not None:
+            margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
+            if report.deviation.distance > margin:
+                mine.append(
+                    f"the track strayed {report.deviation.distance:.2f} m from the mission's"
+                    f" legs, more than the {margin:g} m track margin uavplan plans"
+                    f" {mission.firmware} missions with: plan this vehicle's missions with a"
+                    " larger --track-margin")
+        found = report.problems()
+        if len(flights) > 1:
+            found = [f"flight {track.flight}: {line}" for line in found]
+        if not quiet:
+            for line in render(report, mission_file):
+                click.echo(line)
+            for note in mine:
+                click.echo(f"note: {note}")
+            for line in found:
+                click.echo(f"UNSAFE {line}")
+        problems += found
     if problems:
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise UnsafeMissionError(f"flight log {log}: {problems[0]}{more}")
@@ -106,8 +114,23 @@ def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
     if track.received is not None and np.isfinite(track.received[0]):
         stamp = datetime.fromtimestamp(float(track.received[0]), UTC)
         received = f" (received from {stamp:%Y-%m-%d %H:%M:%S} UTC)"
-    lines = [f"{track.source}: {track.format}, {len(track)} {track.message} samples,"
-             f" t={track.time[0]:.1f}..{track.time[-1]:.1f} s{received}; {reference}"]
+    flight = f"flight {track.flight} of {track.flights}: " if track.flights > 1 else ""
+    kind = "GPS" if track.message != SOURCES[track.format][0] else "fused position"
+    lines = [f"{track.source}: {flight}{track.format}, {len(track)} {track.message} samples"
+             f" ({kind}), t={track.time[0]:.1f}..{track.time[-1]:.1f} s{received};"
+             f" {reference}"]
+    for glitch in report.glitches:
+        far = ("at an impossible position" if not np.isfinite(glitch.distance) else
+               f"{glitch.distance:.0f} m away and back, faster than {MAX_SPEED:g} m/s")
+        count = f"{glitch.samples} samples" if glitch.samples > 1 else "1 sample"
+        lines.append(f"glitch at t={glitch.time:.1f} s: {count} {far}, not judged")
+    for step in report.steps:
+        lines.append(f"step at t={step.time:.1f} s: the position jumps {step.distance:.0f} m and"
+                     " stays; the track is judged on each side, not across")
+    for stay in report.ground:
+        lines.append(f"on the ground inside {report.zone_label(stay.zone)}'s footprint"
+                     f" t={stay.time_in:.1f}..{stay.time_out:.1f} s ({stay.samples} samples;"
+                     " not flown, not an entry)")
     times = report.times
     if times is None:
         lines.append(f"not airborne: never more than {AIRBORNE_HEIGHT:g} m above the start")

@@ -1,0 +1,145 @@
+"""Position messages of a MAVLink telemetry log (``.tlog``), found fast and decoded by pymavlink.
+
+A tlog is a sequence of records: the big-endian µs UNIX time the ground station
+received a packet, then the MAVLink 1 or 2 packet. Logs people have hold junk too
+(a prefix written before the link was up, torn packets), so the packets of the
+wanted messages are found wherever they are: every MAVLink start byte whose header
+names one of them is a candidate, and pymavlink's own ``MAVLink.decode`` (length,
+checksum with the message's CRC extra) accepts or rejects it. Only those few
+thousand packets are decoded, not the whole log.
+
+How much is junk is counted the way pymavlink's ``mavmmaplog`` indexes a tlog:
+from the start, record after record by the length in each header, sliding one
+byte at a time over bytes that are not a record; the bytes slid over are junk.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_STX_V2, _STX_V1 = 0xFD, 0xFE
+_SIGNED = 0x01  # MAVLink 2 incompat flag: a 13-byte signature follows the checksum
+_SIGNATURE = 13
+_STAMP = 8  # bytes of a record's receive time
+_BLOCK = 1 << 23  # bytes scanned per numpy pass (bounds the temporary arrays)
+
+
+@dataclass(frozen=True)
+class Packets:
+    """Decoded packets of one message type, in file order.
+
+    ``fields`` maps a field name to an (N,) array; ``system``/``component`` (N,) the
+    sender; ``received`` (N,) UNIX s.
+    """
+
+    name: str
+    system: np.ndarray
+    component: np.ndarray
+    received: np.ndarray
+    fields: dict[str, np.ndarray]
+    rejected: int  # candidates whose length or checksum pymavlink rejected
+
+    def __len__(self) -> int:
+        return int(self.received.shape[0])
+
+
+@dataclass(frozen=True)
+class TlogScan:
+    """What a tlog holds: the wanted messages' packets and how many bytes were junk."""
+
+    packets: dict[str, Packets]
+    size: int  # bytes
+    records: int  # MAVLink records found walking the log
+    junk: int  # bytes that are not part of a record
+    junk_runs: int  # places junk was met
+
+
+def scan_tlog(path: str, messages: dict[str, tuple[str, ...]]) -> TlogScan:
+    """Decode ``messages`` (name -> fields wanted) from the tlog at ``path``."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    data = np.fromfile(path, dtype=np.uint8)
+    starts, lengths, ids = _headers(data)
+    records, junk, runs = _walk(starts, lengths, len(data))
+    mav = mavlink.MAVLink(None)
+    found = {}
+    for name, wanted in messages.items():
+        kind = getattr(mavlink, f"MAVLink_{name.lower()}_message")
+        pick = np.flatnonzero(ids == kind.id)
+        found[name] = _decode(mav, data, starts[pick], lengths[pick], name, wanted)
+    return TlogScan(found, len(data), records, junk, runs)
+
+
+def _headers(data: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every possible packet start (after a record time): offset, packet length, message id."""
+    n = len(data)
+    parts = []
+    for first in range(_STAMP, n, _BLOCK):
+        block = data[first:first + _BLOCK]
+        parts.append(np.flatnonzero((block == _STX_V2) | (block == _STX_V1)) + first)
+    starts = np.concatenate(parts) if parts else np.zeros(0, np.intp)
+    v2 = data[starts] == _STX_V2
+    starts = starts[np.where(v2, starts + 10, starts + 6) <= n]  # the whole header is there
+    v2 = data[starts] == _STX_V2
+    payload = data[starts + 1].astype(np.int64)
+    ids = np.where(v2, 0, data[np.minimum(starts + 5, n - 1)]).astype(np.int64)
+    s2 = starts[v2]
+    ids[v2] = (data[s2 + 7].astype(np.int64) | data[s2 + 8].astype(np.int64) << 8
+               | data[s2 + 9].astype(np.int64) << 16)
+    signed = np.zeros(len(starts), bool)
+    signed[v2] = (data[s2 + 2] & _SIGNED) != 0
+    lengths = np.where(v2, 12, 8) + payload + np.where(signed, _SIGNATURE, 0)
+    return starts, lengths, ids
+
+
+def _walk(starts: np.ndarray, lengths: np.ndarray, size: int) -> tuple[int, int, int]:
+    """Records, junk bytes and junk runs met walking the log as pymavlink indexes it."""
+    if not len(starts):
+        return 0, size, 1 if size else 0
+    following = np.searchsorted(starts, starts + lengths + _STAMP).tolist()
+    expected = (starts + lengths + _STAMP).tolist()  # where the next record's packet starts
+    at = starts.tolist()
+    i, last, count, covered = 0, 0, 0, 0
+    runs = int(at[0] > _STAMP)  # junk before the first record
+    n = len(at)
+    while i < n:
+        count += 1
+        covered += min(expected[i] - _STAMP, size) - (at[i] - _STAMP)
+        last, i = i, following[i]
+        if i < n and at[i] != expected[last]:
+            runs += 1
+    runs += int(expected[last] - _STAMP < size)  # junk after the last record
+    return count, size - covered, runs
+
+
+def _decode(mav, data: np.ndarray, starts: np.ndarray, lengths: np.ndarray, name: str,
+            wanted: tuple[str, ...]) -> Packets:
+    """Decode the candidate packets with pymavlink; those it rejects are counted."""
+    ends = starts + lengths
+    fits = ends <= len(data)
+    rejected = int((~fits).sum())
+    starts, ends = starts[fits], ends[fits]
+    rows: list[tuple] = []
+    kept: list[int] = []
+    for k, (s, e) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
+        try:
+            msg = mav.decode(bytearray(data[s:e].tobytes()))
+        except Exception:  # pymavlink's MAVError and struct errors: not this message
+            rejected += 1
+            continue
+        if msg.get_type() != name:
+            rejected += 1
+            continue
+        rows.append((msg.get_srcSystem(), msg.get_srcComponent(),
+                     *(getattr(msg, f) for f in wanted)))
+        kept.append(k)
+    table = np.array(rows, dtype=float).reshape(-1, 2 + len(wanted))
+    stamp_at = starts[kept] - _STAMP
+    received = np.zeros(len(kept), np.uint64)
+    for b in range(_STAMP):
+        received = received << np.uint64(8) | data[stamp_at + b].astype(np.uint64)
+    return Packets(name, table[:, 0].astype(int), table[:, 1].astype(int),
+                   received.astype(float) / 1e6,
+                   {f: table[:, 2 + i] for i, f in enumerate(wanted)}, rejected)
