@@ -287,6 +287,29 @@ def test_ground_below_zero_is_tolerated_and_ground_time_is_not_judged(tmp_path):
     assert not report.excursions
 
 
+@pytest.mark.parametrize(("ground", "inside"), [(-1.5, True), (-0.75, True), (-2.5, False)])
+def test_standing_in_a_ground_floored_zone_is_reported_apart(tmp_path, ground, inside):
+    """GPS/baro noise puts the standing vehicle up to 2 m below the origin: still inside a
+    ground-floored cylinder's footprint (reported as on the ground, not as an entry), and
+    the bounds floor tolerates the same 2 m."""
+    nfz = [{"shape": "cylinder", "center": [5, 5], "radius": 3, "floor": 0, "ceiling": 4},
+           {"center": [50, 50, 15], "radius": 12}]
+    path = scenario_file(tmp_path, nfz=nfz)
+    log = log_file(tmp_path, [[5, 5, 0], [5, 5, 0.2], [20, 5, 0.2], [20, 5, 10],
+                              [20, 90, 10], [95, 90, 10], [95, 90, 0]],
+                   ground=ground, home_alt=488.0 + ground)
+    result = run(log, path)
+    stays = [x for x in result.stdout.splitlines() if x.startswith("on the ground inside")]
+    assert len(stays) == int(inside)
+    if inside:
+        assert result.exit_code == 0, result.output
+        assert stays[0].startswith("on the ground inside nfz[0]'s footprint t=3.0..")
+        assert "bounds: inside throughout" in result.stdout
+    else:  # 2.5 m below: beyond the tolerance, below the box's floor at take-off and landing
+        assert result.exit_code == 4, result.output
+        assert "track leaves the bounds" in result.stderr and "enters" not in result.output
+
+
 def test_deeper_below_ground_is_reported(tmp_path):
     path = scenario_file(tmp_path)
     log = log_file(tmp_path, [[5, 5, 0], [5, 5, 10], [5, 90, 10], [95, 90, 10], [95, 90, 0]],

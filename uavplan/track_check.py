@@ -24,9 +24,10 @@ Height above the start ground is the log's relative altitude (above home, which
 autopilots set where they arm) and, with ``altitude="amsl"``, also the judged AMSL
 altitude minus the piece's first sample's: airborne when either says so, so the
 altitude judged always decides too. A flight whose last sample is more than
-:data:`GROUND_TOLERANCE` above its start ground (relative altitude where the log
-has it) did not land in the log, and one whose first sample is that far above home
-took off before it: what was flown outside the log cannot be verified, a problem.
+:data:`GROUND_TOLERANCE` above its start ground in the judged altitude (under amsl,
+above the last piece's first sample) did not land in the log: what was flown after
+it cannot be verified, a problem. One whose first sample is that far above home
+(relative altitude) gets a note: it may have taken off before the log.
 
 In that window:
 
@@ -273,25 +274,30 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
     home = scenario.origin.alt if home_alt is None else home_alt
     points = local_track(track, scenario, altitude, home)
     t = track.time
-    relative = np.nan_to_num(track.relative_alt, nan=0.0)  # glitches in it count too
-    cleaned = clean(np.column_stack([points, relative]), t)
+    cleaned = clean(points, t)
+    relative = clean(np.nan_to_num(track.relative_alt, nan=0.0)[:, None]
+                     if altitude == "amsl" else points[:, 2:] * 0,  # relative: in points
+                     t, "relative altitude")  # its glitches would fake a take-off or landing
+    pieces = [p[relative.keep[p]] for p in cleaned.pieces]
+    cleaned = replace(cleaned, keep=cleaned.keep & relative.keep,
+                      pieces=[p for p in pieces if len(p)])
     glitches = [Glitch(time, 1, float("nan")) for time, _, _ in track.impossible]
-    glitches = sorted(glitches + cleaned.glitches, key=lambda g: g.time)
-    notes = list(track.notes)
+    glitches = sorted(glitches + cleaned.glitches + relative.glitches, key=lambda g: g.time)
     judged_scenario = ground_floored(scenario)
     windows, heights = [], []
     for piece in cleaned.pieces:
         height = start_height(track, points, piece, altitude)
-        heights.append((piece, height))
+        heights.append(height)
         window = airborne_window(height)
         if window is not None:
             windows.append(piece[window])
-    unverified = _unverified(track, heights)
+    unverified, start_notes = _unverified(track, points, cleaned.pieces, altitude)
     ground = _ground(points, t, cleaned.keep, windows, judged_scenario)
+    notes = [*track.notes, *start_notes]
     report = dict(glitches=glitches, steps=cleaned.steps, ground=ground,
                   unverified=unverified)
     if not windows:
-        height = max(float(np.nanmax(h)) for _, h in heights)
+        height = max(float(np.nanmax(h)) for h in heights)
         notes.append(f"the vehicle never rose more than {AIRBORNE_HEIGHT:g} m above its start"
                      f" (largest height {height:.2f} m): nothing was flown to check")
         return FlightReport(track, altitude, home, points, None, 0.0, [], [], [], 0.0,
@@ -321,25 +327,27 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
                         scenario.clearance, deviation, notes, scenario.zone_names, **report)
 
 
-def _unverified(track: Track, heights: list) -> list[tuple[float, str]]:
-    """Problems (time, text) of a log that starts or ends in the air (module docstring)."""
-    found = []
-    first, (last_piece, last_height) = heights[0][0][0], heights[-1]
-    end = float(track.relative_alt[last_piece[-1]])  # the autopilot's own, where it has it
-    if not np.isfinite(end):
-        end = float(last_height[-1])
-    if np.isfinite(end) and end > GROUND_TOLERANCE:
-        time = float(track.time[last_piece[-1]])
+def _unverified(track: Track, points: np.ndarray, pieces: list[np.ndarray],
+                altitude: str) -> tuple[list[tuple[float, str]], list[str]]:
+    """Problems (time, text) of a log that ends in the air, and notes of one that may
+    start there (module docstring)."""
+    found, notes = [], []
+    last = pieces[-1]
+    if altitude == "amsl":
+        end = float(points[last[-1], 2] - points[last[0], 2])
+    else:
+        end = float(track.relative_alt[last[-1]])
+    if end > GROUND_TOLERANCE:
+        time = float(track.time[last[-1]])
         found.append((time, f"the log ends {end:.1f} m above the take-off ground at t={time:.1f}"
                             " s: the vehicle had not landed; what it flew after the log"
                             " cannot be verified"))
-    start = float(track.relative_alt[first])
-    if np.isfinite(start) and start > GROUND_TOLERANCE:
-        time = float(track.time[first])
-        found.append((time, f"the log starts {start:.1f} m above home at t={time:.1f} s: the"
-                            " vehicle took off before it; what it flew before the log cannot"
-                            " be verified"))
-    return found
+    start = float(track.relative_alt[pieces[0][0]])
+    if start > GROUND_TOLERANCE:
+        notes.append(f"the log starts {start:.1f} m above home (relative altitude) at"
+                     f" t={track.time[pieces[0][0]]:.1f} s: if the vehicle was flying, what it"
+                     " flew before the log is not judged")
+    return found, notes
 
 
 def _ground(points: np.ndarray, t: np.ndarray, keep: np.ndarray, windows: list,

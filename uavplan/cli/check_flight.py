@@ -123,7 +123,8 @@ def render(report: FlightReport, mission_file: Path | None = None) -> list[str]:
         far = ("at an impossible position" if not np.isfinite(glitch.distance) else
                f"{glitch.distance:.0f} m away and back, faster than {MAX_SPEED:g} m/s")
         count = f"{glitch.samples} samples" if glitch.samples > 1 else "1 sample"
-        lines.append(f"glitch at t={glitch.time:.1f} s: {count} {far}, not judged")
+        lines.append(f"glitch at t={glitch.time:.1f} s: {count}, {glitch.quantity} {far},"
+                     " not judged")
     for step in report.steps:
         lines.append(f"step at t={step.time:.1f} s: the position jumps {step.distance:.0f} m and"
                      " stays; the track is judged on each side, not across")

@@ -31,6 +31,7 @@ class Glitch:
     time: float  # s, the first glitched sample
     samples: int
     distance: float  # m, farthest from the sample before (after, at the start)
+    quantity: str = "position"  # what jumped
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ class Cleaned:
     steps: list[Step]
 
 
-def clean(points: np.ndarray, time: np.ndarray) -> Cleaned:
+def clean(points: np.ndarray, time: np.ndarray, quantity: str = "position") -> Cleaned:
     """Glitches and steps of the polyline ``points`` (N, d) m at ``time`` (N,) s."""
     n = len(points)
     jump = np.linalg.norm(np.diff(points, axis=0), axis=1)
@@ -74,7 +75,7 @@ def clean(points: np.ndarray, time: np.ndarray) -> Cleaned:
             keep[piece] = False
             ref = before if before is not None else after
             far = float(np.linalg.norm(points[piece] - points[ref], axis=1).max())
-            glitches.append(Glitch(float(time[piece[0]]), len(piece), far))
+            glitches.append(Glitch(float(time[piece[0]]), len(piece), far, quantity))
         i += 1
     judged = [p[keep[p]] for p in pieces]
     judged = [p for p in judged if len(p)]
