@@ -197,24 +197,23 @@ _TLOG_FIELDS = {
 
 
 def _read_tlog(path: Path) -> list[_Samples]:
+    """GLOBAL_POSITION_INT; GPS_RAW_INT is decoded only when that holds no position."""
     from .flight.tlog import scan_tlog
 
-    scan = scan_tlog(str(path), _TLOG_FIELDS)
+    scan = scan_tlog(str(path))
     found = []
-    for name, packets in scan.packets.items():
+    for name, wanted in _TLOG_FIELDS.items():
+        packets = scan.packets(name, wanted)
         f = packets.fields
         notes = []
-        if len(packets):
-            pick = (packets.system == packets.system[0]) & (
-                packets.component == packets.component[0])
-            if not pick.all():
-                others = sorted(set(zip(packets.system[~pick].tolist(),
-                                        packets.component[~pick].tolist(), strict=True)))
-                names = ", ".join(f"{a}/{b}" for a, b in others)
-                notes.append(f"used system/component {packets.system[0]}/"
-                             f"{packets.component[0]}; ignored {name} from {names}")
-        else:
-            pick = np.zeros(0, bool)
+        pick = (packets.system == packets.system[:1]) & (
+            packets.component == packets.component[:1])
+        if not pick.all():
+            others = sorted(set(zip(packets.system[~pick].tolist(),
+                                    packets.component[~pick].tolist(), strict=True)))
+            names = ", ".join(f"{a}/{b}" for a, b in others)
+            notes.append(f"used system/component {packets.system[0]}/"
+                         f"{packets.component[0]}; ignored {name} from {names}")
         if name == "GLOBAL_POSITION_INT":
             table = np.column_stack([f["time_boot_ms"] / 1e3, f["lat"] * 1e-7, f["lon"] * 1e-7,
                                      f["alt"] / 1e3, f["relative_alt"] / 1e3, packets.received])
@@ -227,12 +226,13 @@ def _read_tlog(path: Path) -> list[_Samples]:
         if packets.rejected:
             notes.append(f"{packets.rejected} damaged {name} packets skipped (pymavlink"
                          " rejected their length or checksum)")
+        if scan.junk:
+            notes.append(f"skipped {scan.junk:,} bytes of junk in {scan.junk_runs}"
+                         f" place{'s' if scan.junk_runs > 1 else ''} (not MAVLink"
+                         f" records; {scan.records:,} records read)")
         found.append(_Samples(name, table[pick], fix, notes))
-    if scan.junk:
-        found[0].notes.append(f"skipped {scan.junk:,} bytes of junk in {scan.junk_runs}"
-                              f" place{'s' if scan.junk_runs > 1 else ''} (not MAVLink"
-                              f" records; {scan.records:,} records read)")
-        found[1].notes.append(found[0].notes[-1])
+        if found[-1].positioned().any():
+            break
     return found
 
 

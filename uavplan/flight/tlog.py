@@ -45,31 +45,37 @@ class Packets:
         return int(self.received.shape[0])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TlogScan:
-    """What a tlog holds: the wanted messages' packets and how many bytes were junk."""
+    """A tlog's packet index: :meth:`packets` decodes one message type on demand."""
 
-    packets: dict[str, Packets]
-    size: int  # bytes
+    data: np.ndarray  # the file's bytes
+    starts: np.ndarray  # candidate packet offsets
+    lengths: np.ndarray  # their packet lengths, bytes
+    ids: np.ndarray  # their message ids
     records: int  # MAVLink records found walking the log
     junk: int  # bytes that are not part of a record
     junk_runs: int  # places junk was met
 
+    @property
+    def size(self) -> int:
+        return len(self.data)
 
-def scan_tlog(path: str, messages: dict[str, tuple[str, ...]]) -> TlogScan:
-    """Decode ``messages`` (name -> fields wanted) from the tlog at ``path``."""
-    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+    def packets(self, name: str, fields: tuple[str, ...]) -> Packets:
+        """Every ``name`` packet pymavlink accepts, with ``fields``, in file order."""
+        from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+        kind = getattr(mavlink, f"MAVLink_{name.lower()}_message")
+        pick = np.flatnonzero(self.ids == kind.id)
+        return _decode(mavlink.MAVLink(None), self.data, self.starts[pick],
+                       self.lengths[pick], name, fields)
+
+
+def scan_tlog(path: str) -> TlogScan:
+    """Index the tlog at ``path`` (module docstring)."""
     data = np.fromfile(path, dtype=np.uint8)
     starts, lengths, ids = _headers(data)
-    records, junk, runs = _walk(starts, lengths, len(data))
-    mav = mavlink.MAVLink(None)
-    found = {}
-    for name, wanted in messages.items():
-        kind = getattr(mavlink, f"MAVLink_{name.lower()}_message")
-        pick = np.flatnonzero(ids == kind.id)
-        found[name] = _decode(mav, data, starts[pick], lengths[pick], name, wanted)
-    return TlogScan(found, len(data), records, junk, runs)
+    return TlogScan(data, starts, lengths, ids, *_walk(starts, lengths, len(data)))
 
 
 def _headers(data: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -83,35 +89,40 @@ def _headers(data: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     v2 = data[starts] == _STX_V2
     starts = starts[np.where(v2, starts + 10, starts + 6) <= n]  # the whole header is there
     v2 = data[starts] == _STX_V2
-    payload = data[starts + 1].astype(np.int64)
-    ids = np.where(v2, 0, data[np.minimum(starts + 5, n - 1)]).astype(np.int64)
+    ids = data[np.minimum(starts + 5, n - 1)].astype(np.int32)  # MAVLink 1
+    lengths = data[starts + 1].astype(np.int64) + 8
     s2 = starts[v2]
-    ids[v2] = (data[s2 + 7].astype(np.int64) | data[s2 + 8].astype(np.int64) << 8
-               | data[s2 + 9].astype(np.int64) << 16)
-    signed = np.zeros(len(starts), bool)
-    signed[v2] = (data[s2 + 2] & _SIGNED) != 0
-    lengths = np.where(v2, 12, 8) + payload + np.where(signed, _SIGNATURE, 0)
+    ids[v2] = (data[s2 + 7].astype(np.int32) | data[s2 + 8].astype(np.int32) << 8
+               | data[s2 + 9].astype(np.int32) << 16)
+    lengths[v2] += 4 + np.where(data[s2 + 2] & _SIGNED, _SIGNATURE, 0)
     return starts, lengths, ids
 
 
 def _walk(starts: np.ndarray, lengths: np.ndarray, size: int) -> tuple[int, int, int]:
-    """Records, junk bytes and junk runs met walking the log as pymavlink indexes it."""
-    if not len(starts):
+    """Records, junk bytes and junk runs met walking the log as pymavlink indexes it.
+
+    From each record the walk goes to the first candidate at or after the record's
+    end (the next record, or past junk): a pointer per candidate. The records walked
+    are the pointers' orbit from the first candidate, found by doubling (after round j
+    the first 2^j records are marked) instead of one step at a time.
+    """
+    n = len(starts)
+    if not n:
         return 0, size, 1 if size else 0
-    following = np.searchsorted(starts, starts + lengths + _STAMP).tolist()
-    expected = (starts + lengths + _STAMP).tolist()  # where the next record's packet starts
-    at = starts.tolist()
-    i, last, count, covered = 0, 0, 0, 0
-    runs = int(at[0] > _STAMP)  # junk before the first record
-    n = len(at)
-    while i < n:
-        count += 1
-        covered += min(expected[i] - _STAMP, size) - (at[i] - _STAMP)
-        last, i = i, following[i]
-        if i < n and at[i] != expected[last]:
-            runs += 1
-    runs += int(expected[last] - _STAMP < size)  # junk after the last record
-    return count, size - covered, runs
+    expected = starts + lengths + _STAMP  # where the next record's packet starts
+    following = np.append(np.searchsorted(starts, expected), n)  # n: past the end
+    walked = np.zeros(n + 1, bool)
+    walked[0] = True
+    jump = following
+    while not walked[n]:
+        walked[jump[walked]] = True
+        jump = jump[jump]
+    chain = np.flatnonzero(walked[:n])
+    covered = int((np.minimum(expected[chain] - _STAMP, size) - (starts[chain] - _STAMP)).sum())
+    nxt = following[chain[:-1]]
+    runs = int(starts[0] > _STAMP) + int((starts[nxt] != expected[chain[:-1]]).sum())
+    runs += int(expected[chain[-1]] - _STAMP < size)  # junk after the last record
+    return len(chain), size - covered, runs
 
 
 def _decode(mav, data: np.ndarray, starts: np.ndarray, lengths: np.ndarray, name: str,
