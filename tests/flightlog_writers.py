@@ -99,6 +99,45 @@ def write_dataflash(path: Path, flight: np.ndarray) -> None:
     path.write_bytes(bytes(out))
 
 
+# ArduPilot's GPS record: ArduCopter 4.x (TimeUS first) and ArduCopter 3.3 (T last, ms)
+GPS_LAYOUTS = {
+    "4.x": ("QBBIHBcLLeffffB", "TimeUS,I,Status,GMS,GWk,NSats,HDop,Lat,Lng,Alt,Spd,GCrs,VZ,Yaw,U"),
+    "3.3": ("BIHBcLLeeEefI", "Status,TimeMS,Week,NSats,HDop,Lat,Lng,RelAlt,Alt,Spd,GCrs,VZ,T"),
+}
+_DF_STRUCT = {"Q": "Q", "B": "B", "I": "I", "H": "H", "c": "h", "L": "i", "e": "i", "f": "f",
+              "E": "I"}
+
+
+def write_dataflash_gps(path: Path, flight: np.ndarray, status: np.ndarray,
+                        layout: str = "4.x") -> None:
+    """``flight`` as ArduPilot ``GPS`` records only (no ``POS``), fix ``status`` per sample."""
+    fmt, columns = GPS_LAYOUTS[layout]
+    gps_id = 2
+    pack = struct.Struct("<" + "".join(_DF_STRUCT[c] for c in fmt))
+    out = bytearray()
+    out += _fmt_record(_FMT_ID, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns")
+    out += _fmt_record(gps_id, 3 + pack.size, "GPS", fmt, columns)
+    for (t, lat, lon, alt, rel), fix in zip(flight, status, strict=True):
+        values = {"TimeUS": int(round(t * 1e6)), "T": int(round(t * 1e3)), "I": 0,
+                  "Status": int(fix), "Lat": int(round(lat * 1e7)), "Lng": int(round(lon * 1e7)),
+                  "Alt": int(round(alt * 100)), "RelAlt": int(round(rel * 100)), "NSats": 10}
+        row = [values.get(name, 0) for name in columns.split(",")]
+        out += b"\xa3\x95" + bytes([gps_id]) + pack.pack(*row)
+    path.write_bytes(bytes(out))
+
+
+def write_tlog_gps(path: Path, flight: np.ndarray, fix: np.ndarray) -> None:
+    """``flight`` as GPS_RAW_INT only (``fix`` type per sample), time_usec since boot."""
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    out = bytearray()
+    for (t, lat, lon, alt, _rel), kind in zip(flight, fix, strict=True):
+        msg = mav.gps_raw_int_encode(int(round(t * 1e6)), int(kind), int(round(lat * 1e7)),
+                                     int(round(lon * 1e7)), int(round(alt * 1e3)), 80, 120,
+                                     500, 9000, 10)
+        out += struct.pack(">Q", int(round((BOOT_UNIX + t) * 1e6))) + msg.pack(mav)
+    path.write_bytes(bytes(out))
+
+
 def _ulog_message(kind: bytes, payload: bytes) -> bytes:
     return struct.pack("<HB", len(payload), kind[0]) + payload
 
