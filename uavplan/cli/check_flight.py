@@ -35,21 +35,28 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
                          ignore_restriction):
     """Check the track flown in LOG (.tlog, .bin or .ulg) against SCENARIO.
 
-    LOG is a MAVLink telemetry log (GLOBAL_POSITION_INT), an ArduPilot DataFlash
-    log (POS) or a PX4 ULog (vehicle_global_position), told apart by content.
-    The airborne part of the track (from just before it first rises 0.5 m above
-    the start until just after it last comes down) is judged as a polyline:
-    minimum clearance to every NFZ with time and position, every NFZ entry,
-    time outside the bounds. Times are seconds since the autopilot booted (a
-    tlog's header line also gives the UTC time its first sample was received).
+    LOG is a MAVLink telemetry log, an ArduPilot DataFlash log or a PX4 ULog,
+    told apart by content; junk and damaged packets are skipped and counted.
+    Positions come from the fused estimate (GLOBAL_POSITION_INT, POS,
+    vehicle_global_position), else the GPS's 3D fixes (GPS_RAW_INT, GPS,
+    vehicle_gps_position, sensor_gps). A reboot splits the log into flights,
+    each judged in turn; late packets are put in time order; glitches (jumps
+    no vehicle flies) are reported, not judged. The airborne part of the track
+    (from just before it first rises 0.5 m above the start until just after it
+    last comes down) is judged as a polyline: minimum clearance to every NFZ
+    with time and position, every NFZ entry, time outside the bounds; standing
+    inside a zone is reported apart. Times are seconds since the autopilot
+    booted (a tlog's header line also gives the UTC time its first sample was
+    received).
     The zones are the scenario's, its zone files' and --airspace's (numbered
     after the scenario's own), filtered by --at and --ignore-restriction as
     plan and check filter them.
 
     \b
     Exit codes: 0 the flight kept every clearance and stayed in the bounds,
-    4 it entered an NFZ, came closer than the scenario's clearance or left the
-    bounds, 2 unreadable log, scenario or mission file.
+    4 it entered an NFZ, came closer than the scenario's clearance, left the
+    bounds or the log ends in the air (the worst of the log's flights), 2
+    unreadable log, no usable position, bad scenario or mission file.
 
     \b
     Examples (the logs are the test suite's; nfz.tlog flies through five NFZ,
