@@ -15,6 +15,7 @@ from click.testing import CliRunner
 from flightlog_writers import (
     GPS_LAYOUTS,
     fixture_flight,
+    write_dataflash,
     write_dataflash_gps,
     write_tlog,
     write_tlog_gps,
@@ -144,3 +145,32 @@ def test_gps_and_fused_copies_of_a_flight_give_the_same_verdict(tmp_path):
     a, b = run(fused, IRCHEL), run(gps, IRCHEL)
     assert a.exit_code == b.exit_code == 4
     assert a.stderr.split(": ", 3)[3] == b.stderr.split(": ", 3)[3]
+
+
+def test_junk_inside_a_dataflash_record_is_skipped_quietly(tmp_path):
+    """123 junk bytes in the middle of a POS record: DFReader slides over them and reads
+    one damaged POS with a time of 4.8e12 s; uavplan drops that sample as a time glitch,
+    reports the skipped bytes, and nothing leaks onto stderr (DFReader's compiled indexer
+    prints 'bad header' lines on file descriptor 2)."""
+    from pymavlink import DFReader
+
+    flight = fixture_flight("clean")
+    whole = tmp_path / "whole.bin"
+    write_dataflash(whole, flight)
+    data = whole.read_bytes()
+    middle = len(data) // 2 + 5
+    junk = np.random.default_rng(2).integers(0, 0xA0, 123, dtype=np.uint8).tobytes()
+    log = tmp_path / "junk.bin"
+    log.write_bytes(data[:middle] + junk + data[middle:])
+    reference = DFReader.DFReader_binary(str(log))
+    times = []
+    while (msg := reference.recv_match(type="POS")) is not None:
+        times.append(msg.TimeUS / 1e6)
+    assert max(times) > 1e9  # the damaged record DFReader read
+    (track,) = read_flights(log)
+    assert len(track) == len(times) - 1 and track.time.max() < 200
+    result = run(log, IRCHEL)
+    assert result.exit_code == 0, result.output
+    assert result.stderr == ""
+    assert "skipped 123 bad bytes in 1 place (DFReader)" in result.stdout
+    assert "dropped 1 POS samples with an impossible time" in result.stdout

@@ -37,13 +37,15 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, UavplanError
-from .flight.clock import LATE_TOLERANCE, split_boots
+from .flight.clock import LATE_TOLERANCE, split_boots, time_glitches
 
 TLOG = "MAVLink telemetry log"
 DATAFLASH = "ArduPilot DataFlash log"
@@ -149,9 +151,9 @@ def read_flights(path: str | Path) -> list[Track]:
     path = Path(path)
     kind = sniff_format(path)
     reader = {TLOG: _read_tlog, DATAFLASH: _read_dataflash, ULOG: _read_ulog}[kind]
-    chatter = io.StringIO()  # pymavlink and pyulog print parser complaints on stdout
+    chatter = io.StringIO()
     try:
-        with contextlib.redirect_stdout(chatter):
+        with _captured(chatter):
             sources = reader(path)
     except UavplanError:
         raise
@@ -325,14 +327,34 @@ def _ulog_home(log) -> tuple[np.ndarray, np.ndarray] | None:
     return home["timestamp"][valid] / 1e6, home["alt"][valid].astype(float)
 
 
+@contextlib.contextmanager
+def _captured(sink: io.StringIO):
+    """Collect what the parsers print into ``sink``: pymavlink and pyulog complain on
+    stdout and stderr, pymavlink's compiled DataFlash indexer on file descriptor 2."""
+    with tempfile.TemporaryFile() as spill:
+        saved = os.dup(2)
+        try:
+            os.dup2(spill.fileno(), 2)
+            with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+                yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            spill.seek(0)
+            sink.write(spill.read().decode(errors="replace"))
+
+
 def _chatter_notes(text: str) -> list[str]:
     """Notes from what the parsers printed: damaged data they skipped."""
     notes = []
-    skipped = [int(w) for line in text.splitlines() if line.startswith("Skipped ")
+    lines = text.splitlines()
+    skipped = [int(w) for line in lines if line.startswith("Skipped ")
                for w in line.split()[1:2] if w.isdigit()]
-    if skipped:
-        notes.append(f"skipped {sum(skipped):,} bad bytes in {len(skipped)} place"
-                     f"{'s' if len(skipped) > 1 else ''} (DFReader)")
+    bad = sum(line.startswith("bad header") for line in lines)  # the indexer: 1 byte each
+    if skipped or bad:
+        count, places = (sum(skipped), len(skipped)) if skipped else (bad, "some")
+        notes.append(f"skipped {count:,} bad bytes in {places} place"
+                     f"{'' if places == 1 else 's'} (DFReader)")
     if "corrupt" in text.lower():
         notes.append("the log is damaged in places (pyulog skipped corrupt data)")
     return notes
@@ -346,6 +368,13 @@ def _assemble(path: Path, kind: str, source: _Samples, notes: list[str]) -> list
     """
     message, table = source.message, source.table
     notes = [*notes, *source.notes]
+    wrong = time_glitches(table[:, 0])
+    if wrong.any():
+        notes.append(f"dropped {int(wrong.sum())} {message} samples with an impossible time"
+                     " (damaged records: a jump ahead and straight back)")
+        table = table[~wrong]
+        if source.fix is not None:
+            source.fix = source.fix[~wrong]
     boots = split_boots(table[:, 0])
     tracks = []
     empty = []

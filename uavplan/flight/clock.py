@@ -5,6 +5,12 @@ log holds them in the order they *arrived*: a radio that retries, or a router
 that buffers, delivers some late, so time steps back a little and then carries
 on. A reboot starts the clock again from zero: time falls, and stays down.
 
+A damaged record can also carry a time that is simply wrong (a DataFlash record
+torn by junk read as 4.8e12 s): a run of at most :data:`GLITCH_SAMPLES` samples
+that jumps more than :data:`LATE_TOLERANCE` s ahead and is followed by a sample
+within that tolerance of the one before the run is a *time glitch*: dropped and
+counted (:func:`time_glitches`), before anything else.
+
 The rule: a sample at most :data:`LATE_TOLERANCE` s older than the newest so far
 is late and is put in its place; one older by more starts a new flight (the
 autopilot rebooted). A flight's samples are then in time order, one per time
@@ -18,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 LATE_TOLERANCE = 5.0  # s: a sample older than the newest by more than this follows a reboot
+GLITCH_SAMPLES = 10  # longest run of samples with a wrong time that is a glitch
 
 
 @dataclass(frozen=True)
@@ -54,3 +61,19 @@ def split_boots(time: np.ndarray) -> list[Boot]:
         late = int((t < np.maximum.accumulate(t)).sum())
         boots.append(Boot(order[unique] + first, late, int((~unique).sum())))
     return boots
+
+
+def time_glitches(time: np.ndarray) -> np.ndarray:
+    """(N,) bool: samples whose time is a glitch (module docstring); ``time`` in file order."""
+    time = np.asarray(time, float)
+    bad = np.zeros(len(time), bool)
+    with np.errstate(invalid="ignore"):
+        ahead = np.flatnonzero(~(np.diff(time) <= LATE_TOLERANCE))  # NaN counts as ahead
+    for k in ahead.tolist():  # few: one per jump
+        if bad[k]:
+            continue
+        after = time[k + 2:k + 2 + GLITCH_SAMPLES]
+        back = np.flatnonzero(np.abs(after - time[k]) <= LATE_TOLERANCE)
+        if len(back):
+            bad[k + 1:k + 2 + int(back[0])] = True
+    return bad

@@ -2,10 +2,11 @@
 
 Two consecutive samples are *unflyable* when they lie farther apart than
 :data:`MAX_SPEED` times the time between them plus :data:`JUMP_SLACK` (position
-noise). A track is cut at every unflyable jump into pieces. A short piece
-(at most :data:`GLITCH_SAMPLES` samples and :data:`GLITCH_TIME` s) whose
+noise). A track is cut at every unflyable jump into pieces. A short piece (or run of
+them: at most :data:`GLITCH_SAMPLES` samples and :data:`GLITCH_TIME` s) whose
 neighbours agree with each other (one flyable step from the sample before it to the
-sample after it), or that stands at the log's start or end, is a *glitch*: a bad
+sample after it), or that stands at the log's start or end beside a longer piece,
+is a *glitch*: a bad
 estimate, not a place the vehicle was; its samples are not judged and are reported
 with their time. Every other cut is a *step* (the estimate moved and stayed, e.g. a
 datum reset): both sides are judged, each on its own, never joined by a segment
@@ -53,52 +54,76 @@ class Cleaned:
 
 
 def clean(points: np.ndarray, time: np.ndarray, quantity: str = "position") -> Cleaned:
-    """Glitches and steps of the polyline ``points`` (N, d) m at ``time`` (N,) s."""
+    """Glitches and steps of the polyline ``points`` (N, d) m at ``time`` (N,) s.
+
+    Rounds until nothing changes: first the short pieces between two pieces that
+    agree (a run of short pieces counting as one), then a short piece at either end
+    of the log; the cuts left are steps.
+    """
     n = len(points)
-    jump = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    cuts = np.flatnonzero(jump > MAX_SPEED * np.diff(time) + JUMP_SLACK) + 1
-    if not len(cuts):
-        return Cleaned(np.ones(n, bool), [np.arange(n)], [], [])
-    edges = [0, *cuts.tolist(), n]
-    pieces = [np.arange(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
     keep = np.ones(n, bool)
     glitches: list[Glitch] = []
-    i = 0
-    while i < len(pieces):  # few pieces: one per jump
-        piece = pieces[i]
-        short = (len(piece) <= GLITCH_SAMPLES
-                 and time[piece[-1]] - time[piece[0]] <= GLITCH_TIME)
-        before = _last_kept(pieces[:i], keep)
-        after = pieces[i + 1][0] if i + 1 < len(pieces) else None
-        if short and len(pieces) > 1 and (before is None or after is None
-                                          or _flyable(points, time, before, after)):
-            keep[piece] = False
-            ref = before if before is not None else after
-            far = float(np.linalg.norm(points[piece] - points[ref], axis=1).max())
-            glitches.append(Glitch(float(time[piece[0]]), len(piece), far, quantity))
+    while True:
+        pieces = _pieces(points, time, np.flatnonzero(keep))
+        if len(pieces) == 1:
+            break
+        bad = _between(points, time, pieces) or _at_ends(pieces, time)
+        if not bad:
+            break
+        for run, ref in bad:
+            keep[run] = False
+            far = float(_norm(points[run] - points[ref]).max())
+            glitches.append(Glitch(float(time[run[0]]), len(run), far, quantity))
+    steps = [Step(float(time[b[0]]), float(_norm(points[b[0]] - points[a[-1]])))
+             for a, b in zip(pieces[:-1], pieces[1:], strict=True)]
+    return Cleaned(keep, pieces, sorted(glitches, key=lambda g: g.time), steps)
+
+
+def _pieces(points: np.ndarray, time: np.ndarray, kept: np.ndarray) -> list[np.ndarray]:
+    """``kept`` (indices) cut at every unflyable jump between consecutive kept samples."""
+    if not len(kept):
+        return []
+    jump = _norm(np.diff(points[kept], axis=0))
+    cuts = np.flatnonzero(jump > MAX_SPEED * np.diff(time[kept]) + JUMP_SLACK) + 1
+    return np.split(kept, cuts)
+
+
+def _short(run: np.ndarray, time: np.ndarray) -> bool:
+    return len(run) <= GLITCH_SAMPLES and time[run[-1]] - time[run[0]] <= GLITCH_TIME
+
+
+def _between(points, time, pieces) -> list[tuple[np.ndarray, int]]:
+    """Runs of short pieces whose neighbours agree: (samples, a neighbour's index)."""
+    found = []
+    i = 1
+    while i < len(pieces) - 1:
+        for j in range(i, len(pieces) - 1):  # pieces i..j, then j + 1
+            run = np.concatenate(pieces[i:j + 1])
+            if not _short(run, time):
+                break
+            before, after = int(pieces[i - 1][-1]), int(pieces[j + 1][0])
+            if _flyable(points, time, before, after):
+                found.append((run, before))
+                i = j + 1
+                break
         i += 1
-    judged = [p[keep[p]] for p in pieces]
-    judged = [p for p in judged if len(p)]
-    merged = [judged[0]] if judged else []
-    steps = []
-    for piece in judged[1:]:
-        a, b = merged[-1][-1], piece[0]
-        if _flyable(points, time, a, b):  # a glitch between them is gone: one piece again
-            merged[-1] = np.concatenate([merged[-1], piece])
-        else:
-            merged.append(piece)
-            steps.append(Step(float(time[b]), float(np.linalg.norm(points[b] - points[a]))))
-    return Cleaned(keep, merged, glitches, steps)
+    return found
+
+
+def _at_ends(pieces, time) -> list[tuple[np.ndarray, int]]:
+    """A short first or last piece, when the other side is longer."""
+    first, last = pieces[0], pieces[-1]
+    if _short(first, time) and len(pieces[1]) > len(first):
+        return [(first, int(pieces[1][0]))]
+    if _short(last, time) and len(pieces[-2]) > len(last):
+        return [(last, int(pieces[-2][-1]))]
+    return []
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.nansum(np.square(v), axis=-1))
 
 
 def _flyable(points: np.ndarray, time: np.ndarray, a: int, b: int) -> bool:
-    gap = float(np.linalg.norm(points[b] - points[a]))
+    gap = float(_norm(points[b] - points[a]))
     return gap <= MAX_SPEED * float(time[b] - time[a]) + JUMP_SLACK
-
-
-def _last_kept(pieces: list[np.ndarray], keep: np.ndarray) -> int | None:
-    for piece in reversed(pieces):
-        kept = piece[keep[piece]]
-        if len(kept):
-            return int(kept[-1])
-    return None
