@@ -22,7 +22,7 @@ from flightlog_writers import (
 )
 
 from uavplan.cli import main
-from uavplan.flightlog import read_flights, read_track
+from uavplan.flightlog import FlightLogError, read_flights, read_track
 
 ROOT = Path(__file__).resolve().parents[1]
 IRCHEL = str(ROOT / "missions" / "irchel-park.json")
@@ -65,6 +65,12 @@ def test_junk_between_records_is_skipped_and_counted(tmp_path):
     result = run(log, IRCHEL)
     assert result.exit_code == 0, result.output
     assert "junk" in result.stdout
+    renamed = log.rename(tmp_path / "junk.dat")  # told by content, junk first
+    assert read_track(renamed).format == "MAVLink telemetry log"
+    noise = tmp_path / "noise.dat"  # random bytes hold STX bytes, not checked records
+    noise.write_bytes(np.random.default_rng(3).integers(0, 256, 70_000, np.uint8).tobytes())
+    with pytest.raises(FlightLogError, match="not a flight log"):
+        read_track(noise)
 
 
 def test_packets_arriving_late_are_put_in_order_not_a_reboot(tmp_path):

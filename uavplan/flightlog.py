@@ -22,8 +22,9 @@ relative altitude is ``alt`` minus the ``home_position`` in effect (NaN before P
 sets home).
 
 The format is told by content: ULog's ``ULog`` magic, DataFlash's 0xA3 0x95 record
-header, a MAVLink start byte (0xFE or 0xFD) after the tlog's 8-byte timestamp; the
-extension decides only when the content does not. Time is the autopilot's time since
+header, a MAVLink start byte (0xFE or 0xFD) after the tlog's 8-byte timestamp, or
+three tlog records in a row in its first 64 KiB (after junk); the extension decides
+only when the content does not. Time is the autopilot's time since
 boot (s), the clock its estimator stamps positions with; samples are put in time
 order and split into flights where the clock restarts (:mod:`uavplan.flight.clock`).
 Samples without a position (latitude and longitude both 0, as autopilots send
@@ -55,6 +56,7 @@ _BY_SUFFIX = {".tlog": TLOG, ".bin": DATAFLASH, ".ulg": ULOG}
 _ULOG_MAGIC = b"ULog\x01\x12\x35"
 _DATAFLASH_HEAD = b"\xa3\x95"
 _MAVLINK_STX = (0xFE, 0xFD)
+_SNIFF_BYTES = 1 << 16  # bytes searched for tlog records after junk
 FIX_3D = 3  # GPS fix type (MAVLink GPS_FIX_TYPE, ArduPilot GPS Status, PX4 fix_type): 3D fix
 # the messages a format's positions come from, best first; the first of each is fused
 SOURCES = {
@@ -118,6 +120,11 @@ def sniff_format(path: str | Path) -> str:
         return DATAFLASH
     if len(head) > 8 and head[8] in _MAVLINK_STX:
         return TLOG
+    from .flight.tlog import looks_like_tlog
+
+    with path.open("rb") as handle:
+        if looks_like_tlog(handle.read(_SNIFF_BYTES)):  # records after junk
+            return TLOG
     by_suffix = _BY_SUFFIX.get(path.suffix.lower())
     if by_suffix is None:
         raise FlightLogError(

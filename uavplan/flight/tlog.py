@@ -78,6 +78,34 @@ def scan_tlog(path: str) -> TlogScan:
     return TlogScan(data, starts, lengths, ids, *_walk(starts, lengths, len(data)))
 
 
+def looks_like_tlog(head: bytes, chained: int = 3) -> bool:
+    """True when ``head`` (a file's first bytes) holds ``chained`` tlog records in a row
+    that pymavlink decodes (checksums right), wherever they start (after junk)."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    data = np.frombuffer(head, dtype=np.uint8)
+    starts, lengths, _ = _headers(data)
+    if len(starts) < chained:
+        return False
+    expected = starts + lengths + _STAMP
+    nxt = np.minimum(np.searchsorted(starts, expected), len(starts) - 1)
+    linked = starts[nxt] == expected
+    mav = mavlink.MAVLink(None)
+    for first in np.flatnonzero(linked).tolist():
+        chain = [first]
+        while len(chain) < chained and linked[chain[-1]]:
+            chain.append(int(nxt[chain[-1]]))
+        if len(chain) < chained:
+            continue
+        try:
+            for k in chain:
+                mav.decode(bytearray(head[starts[k]:starts[k] + lengths[k]]))
+        except Exception:  # pymavlink's MAVError, struct errors: not MAVLink here
+            continue
+        return True
+    return False
+
+
 def _headers(data: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every possible packet start (after a record time): offset, packet length, message id."""
     n = len(data)
