@@ -45,7 +45,7 @@ def flight_points(minutes: float) -> tuple[np.ndarray, np.ndarray]:
     air = route[1:-1]  # the legs at altitude, take-off and landing left aside
     there_and_back = np.vstack([air, air[::-1][1:]])
     lap = float(np.linalg.norm(np.diff(there_and_back, axis=0), axis=1).sum())
-    laps = max(1, int((minutes * 60.0 - 20.0) * SPEED // lap))
+    laps = int((minutes * 60.0 - 20.0) * SPEED // lap)  # whole laps that fit, landed in time
     path = np.vstack([route[:1], *([there_and_back[:-1]] * laps), air[:1], route[:1]])
     legs = np.linalg.norm(np.diff(path, axis=0), axis=1)
     arrive = np.concatenate([[0.0], np.cumsum(legs) / SPEED])

@@ -180,3 +180,19 @@ def test_junk_inside_a_dataflash_record_is_skipped_quietly(tmp_path):
     assert result.stderr == ""
     assert "skipped 123 bad bytes in 1 place (DFReader)" in result.stdout
     assert "dropped 1 POS samples with an impossible time" in result.stdout
+
+
+def test_the_benchmark_log_is_judged(tmp_path):
+    """scripts/bench_flightlog.py on 1 minute: the generated tlog is read and judged clean
+    (the bench's figures are its own business; this keeps the script working)."""
+    import subprocess
+    import sys
+
+    log = tmp_path / "minute.tlog"
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench_flightlog.py"),
+                           "--minutes", "1", "--keep", str(log)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "exit 0" in done.stdout and "600 GLOBAL_POSITION_INT" in done.stdout
+    (track,) = read_flights(log)
+    assert len(track) == 600 and any("junk" in n for n in track.notes)
