@@ -275,14 +275,16 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
     points = local_track(track, scenario, altitude, home)
     t = track.time
     cleaned = clean(points, t)
-    relative = clean(np.nan_to_num(track.relative_alt, nan=0.0)[:, None]
-                     if altitude == "amsl" else points[:, 2:] * 0,  # relative: in points
-                     t, "relative altitude")  # its glitches would fake a take-off or landing
-    pieces = [p[relative.keep[p]] for p in cleaned.pieces]
-    cleaned = replace(cleaned, keep=cleaned.keep & relative.keep,
-                      pieces=[p for p in pieces if len(p)])
     glitches = [Glitch(time, 1, float("nan")) for time, _, _ in track.impossible]
-    glitches = sorted(glitches + cleaned.glitches + relative.glitches, key=lambda g: g.time)
+    glitches += cleaned.glitches
+    if altitude == "amsl":  # relative altitude's own glitches would fake a take-off
+        relative = clean(np.nan_to_num(track.relative_alt, nan=0.0)[:, None], t,
+                         "relative altitude")
+        pieces = [p[relative.keep[p]] for p in cleaned.pieces]
+        cleaned = replace(cleaned, keep=cleaned.keep & relative.keep,
+                          pieces=[p for p in pieces if len(p)])
+        glitches += relative.glitches
+    glitches.sort(key=lambda g: g.time)
     judged_scenario = ground_floored(scenario)
     windows, heights = [], []
     for piece in cleaned.pieces:
@@ -319,8 +321,12 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
         outside += time_out
     if bounds_note:
         notes.append(bounds_note)
-    deviation = None if route is None else _deviation(points[np.concatenate(windows)],
-                                                      t[np.concatenate(windows)], route)
+    deviation = None
+    if route is not None:  # each window on its own: no segment across a step
+        parts = [_deviation(points[w], t[w], route) for w in windows]
+        flat = max(parts, key=lambda d: d.horizontal)
+        full = max(parts, key=lambda d: d.distance)
+        deviation = Deviation(flat.horizontal, flat.horizontal_time, full.distance, full.time)
     return FlightReport(track, altitude, home, points, np.concatenate(windows), length,
                         [zones[k] for k in sorted(zones)],
                         sorted(entries, key=lambda e: e.time_in), excursions, outside,
