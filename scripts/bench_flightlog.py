@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 from uavplan.mission.formats import read_mission  # noqa: E402
 from uavplan.mission.safety import flown_route  # noqa: E402
-from uavplan.scenario import load_scenario  # noqa: E402
+from uavplan.world.scenario import load_scenario  # noqa: E402
 
 BOOT_UNIX = 1_760_000_000.0
 SPEED = 5.0  # m/s

@@ -4,15 +4,17 @@ planner, and scaling in NFZ.
 Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
 
 1. Case 10 of the paper (200 particles x 150 iterations, 40 NFZ, planar):
-   * ``uavplan kernel``: a full n-PSO :func:`uavplan.planner.plan` (whole swarm as arrays);
+   * ``uavplan kernel``: a full n-PSO :func:`uavplan.planning.planner.plan` (whole swarm as arrays);
    * ``per-particle loop``: the same n-PSO loop, but each evaluation fits
      ``scipy.interpolate.splprep(s=0.2)`` through each particle's nodes, samples
      it and computes the same cost (length + depth penalty on exact segment
      distances) particle by particle, as a straightforward Python port of the
      paper would;
-   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planner.PathProblem`;
+   * ``pyswarms``: GlobalBestPSO on our :class:`~uavplan.planning.swarm.PathProblem`;
    * c-PSO and w-PSO with our kernel, for n-PSO's time overhead on one core, and the
-     default planner (``auto``).
+     default planner (``auto``);
+   * as processes (issue 16): whole-process CPU of the default ``uavplan plan`` against
+     ``-a npso`` at 200 x 150, and their ratio (goal <= 0.25).
 2. A generated 5 km x 5 km x 150 m scene with 100, 300 and 1,000 spherical NFZ
    planned with the default settings (auto) and with n-PSO 100 x 100.
 3. 10,000 spheres in a 400 m x 400 m x 80 m scene (radius 0.5-2 m, clearance 1 m),
@@ -40,7 +42,9 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import os
 import pstats
+import resource
 import subprocess
 import sys
 import tempfile
@@ -51,12 +55,13 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import splev, splprep
 
-from uavplan.cost import segment_squared_distances
-from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
-from uavplan.planner import DEFAULT_HANDLES, build_problem, default_samples, plan
-from uavplan.pso import VARIANTS, optimise
-from uavplan.scenario import Scenario, load_scenario, parse_scenario
+from uavplan.mission.settings import ExportSettings
+from uavplan.planning.cost import segment_squared_distances
+from uavplan.planning.planner import plan
+from uavplan.planning.pso import VARIANTS, optimise
+from uavplan.planning.swarm import DEFAULT_HANDLES, build_problem, default_samples
+from uavplan.world.scenario import Scenario, load_scenario, parse_scenario
 
 CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"
 REPEATS = 3  # the fast timings are the best of this many runs
@@ -99,6 +104,7 @@ def main() -> None:
     print(f"  same kernel, other variants: {others}; n-PSO / w-PSO {ours / variants['wpso']:.2f}")
     default = _timed(lambda: plan(scenario), REPEATS)
     print(f"  default (auto)     {default:8.3f} s   (best of {REPEATS})")
+    _process_ratio()
     if not args.skip_loop:
         loop = _timed(lambda: per_particle_plan(scenario), 1)
         print(f"  per-particle loop  {loop:8.3f} s   {loop / ours:6.1f}x uavplan  (one run)")
@@ -140,6 +146,26 @@ def main() -> None:
                     key=lambda r: r.length if r.feasible else float("inf"))
         print(f"  {label:14s} auto {auto.length:7.2f} m ({auto.wall_time:.3f} s)"
               f"  n-PSO {swarm.length:7.2f} m  auto / n-PSO {auto.length / swarm.length:.4f}")
+
+
+def _process_cpu(args: list[str]) -> float:
+    """CPU seconds (user + system) of one whole ``uavplan ARGS`` process, imports included."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, "-m", "uavplan", *args], capture_output=True, check=False,
+                   env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _process_ratio() -> None:
+    """Issue 16's goal, as processes: the default ``uavplan plan`` of case 10 (a path, no
+    mission file) against the paper's n-PSO at 200 x 150, whole-process CPU, best of
+    :data:`REPEATS` each (goal: ratio <= 0.25)."""
+    default = min(_process_cpu(["plan", str(CASE10), "-q"]) for _ in range(REPEATS))
+    swarm = min(_process_cpu(["plan", str(CASE10), "-q", "-a", "npso", "--particles", "200",
+                              "--iterations", "150"]) for _ in range(REPEATS))
+    print(f"  processes: uavplan plan {default:.2f} s CPU, -a npso 200 x 150 {swarm:.2f} s CPU;"
+          f" default / n-PSO {default / swarm:.3f} (goal <= 0.25)")
 
 
 def _row(label: str, scene: Scenario, export: bool = False, **options) -> float:

@@ -1,4 +1,4 @@
-"""Test-only writers of the three flight-log formats ``uavplan.flightlog`` reads.
+"""Test-only writers of the three flight-log formats ``uavplan.flight.logs`` reads.
 
 - ``.tlog``: each record is the big-endian µs UNIX time it was received and the
   MAVLink packet, exactly as MAVProxy writes it (``struct.pack('>Q', usec) +
@@ -32,7 +32,7 @@ import pymap3d
 from independent import file_legs
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uavplan.scenario import Origin
+from uavplan.world.scenario import Origin
 
 BOOT_UNIX = 1_760_000_000.0  # s: the UNIX time the simulated autopilot booted
 

@@ -18,7 +18,7 @@ from click.testing import CliRunner
 from independent import enu, point_segment_distance
 
 from uavplan.cli import main
-from uavplan.flightlog import read_flights
+from uavplan.flight.logs import read_flights
 
 LOGS = Path(__file__).resolve().parents[1].parent / "shared" / "real" / "flightlogs"
 

@@ -22,7 +22,7 @@ from flightlog_writers import (
 )
 
 from uavplan.cli import main
-from uavplan.flightlog import FlightLogError, read_flights, read_track
+from uavplan.flight.logs import FlightLogError, read_flights, read_track
 
 ROOT = Path(__file__).resolve().parents[1]
 IRCHEL = str(ROOT / "missions" / "irchel-park.json")

@@ -16,7 +16,7 @@ from conftest import scene
 from flightlog_writers import fly, write_dataflash, write_tlog, write_ulog
 
 from uavplan.cli import main
-from uavplan.scenario import Origin
+from uavplan.world.scenario import Origin
 
 ORIGIN = Origin(47.397742, 8.545594, 488.0)
 WRITERS = {".tlog": write_tlog, ".bin": write_dataflash, ".ulg": write_ulog}

@@ -8,14 +8,14 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..errors import UnsafeMissionError
+from ..core.errors import UnsafeMissionError
 from ..flight.glitches import MAX_SPEED
-from ..flightlog import SOURCES, read_flights
+from ..flight.judge import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
+from ..flight.logs import SOURCES, read_flights
 from ..mission.formats import read_mission
 from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
-from ..scenario import load_scenario
-from ..track_check import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
+from ..world.scenario import load_scenario
 from .common import airspace_options, load_with_airspace, report_errors
 
 

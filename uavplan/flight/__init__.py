@@ -1,1 +1,1 @@
-"""Flight logs: reading the track a vehicle recorded and judging it against a scenario."""
+"""Flight logs and their judgement against the scenario's zones."""

@@ -31,7 +31,7 @@ Samples without a position (latitude and longitude both 0, as autopilots send
 before they have one, or NaN) are dropped; samples at an impossible place (|lat| >
 90 or |lon| > 180 deg, e.g. INT32_MAX) are dropped and reported as glitches with
 their time. Every fault raises
-:class:`~uavplan.errors.InputError` with one line naming the file.
+:class:`~uavplan.core.errors.InputError` with one line naming the file.
 """
 
 from __future__ import annotations
@@ -45,8 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, UavplanError
-from .flight.clock import LATE_TOLERANCE, split_boots, time_glitches
+from ..core.errors import InputError, UavplanError
+from .clock import LATE_TOLERANCE, split_boots, time_glitches
 
 TLOG = "MAVLink telemetry log"
 DATAFLASH = "ArduPilot DataFlash log"
@@ -120,7 +120,7 @@ def sniff_format(path: str | Path) -> str:
         return DATAFLASH
     if len(head) > 8 and head[8] in _MAVLINK_STX:
         return TLOG
-    from .flight.tlog import looks_like_tlog
+    from .tlog import looks_like_tlog
 
     with path.open("rb") as handle:
         if looks_like_tlog(handle.read(_SNIFF_BYTES)):  # records after junk
@@ -207,7 +207,7 @@ _TLOG_FIELDS = {
 
 def _read_tlog(path: Path) -> list[_Samples]:
     """GLOBAL_POSITION_INT; GPS_RAW_INT is decoded only when that holds no position."""
-    from .flight.tlog import scan_tlog
+    from .tlog import scan_tlog
 
     scan = scan_tlog(str(path))
     found = []
