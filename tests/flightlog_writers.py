@@ -164,6 +164,21 @@ def write_ulog(path: Path, flight: np.ndarray, home: bool = True) -> None:
     path.write_bytes(bytes(out))
 
 
+def write_ulog_gps(path: Path, flight: np.ndarray, fix: np.ndarray,
+                   topic: str = "sensor_gps") -> None:
+    """``flight`` as a GPS topic only, PX4 v1.14+ layout (``latitude_deg``, ``longitude_deg``,
+    ``altitude_msl_m`` double; ``fix_type``), no home_position."""
+    out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", 0))
+    out += _ulog_message(b"B", bytes(8) + bytes(8) + bytes(24))
+    out += _ulog_message(b"F", topic.encode() + b":uint64_t timestamp;double latitude_deg;"
+                               b"double longitude_deg;double altitude_msl_m;uint8_t fix_type;")
+    out += _ulog_message(b"A", struct.pack("<BH", 0, 0) + topic.encode())
+    for (t, lat, lon, alt, _rel), kind in zip(flight, fix, strict=True):
+        out += _ulog_message(b"D", struct.pack("<HQdddB", 0, int(round(t * 1e6)), lat, lon,
+                                               alt, int(kind)))
+    path.write_bytes(bytes(out))
+
+
 # The committed fixtures in tests/flightlogs/: name -> local ENU waypoints (m) in
 # missions/irchel-park.json, flown at 5 m/s, logged at 10 Hz. Regenerate with
 #     python tests/flightlog_writers.py

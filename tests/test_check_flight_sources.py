@@ -19,6 +19,7 @@ from flightlog_writers import (
     write_dataflash_gps,
     write_tlog,
     write_tlog_gps,
+    write_ulog_gps,
 )
 
 from uavplan.cli import main
@@ -130,6 +131,25 @@ def test_a_dataflash_log_with_gps_but_no_pos(tmp_path, layout):
     result = run(log, IRCHEL)
     assert result.exit_code == 4, result.output
     assert "GPS samples (GPS)" in result.stdout and "track enters nfz[3]" in result.stderr
+
+
+def test_a_ulog_with_only_sensor_gps_uses_its_3d_fixes(tmp_path):
+    """PX4 v1.14+ sensor_gps (latitude_deg ... double), read back by pyulog directly."""
+    from pyulog import ULog
+
+    flight = fixture_flight("nfz")
+    fix = _fix_types(len(flight))
+    log = tmp_path / "gps.ulg"
+    write_ulog_gps(log, flight, fix)
+    data = ULog(str(log)).get_dataset("sensor_gps").data
+    fixed = data["fix_type"] >= 3
+    (track,) = read_flights(log)
+    assert track.message == "sensor_gps"
+    np.testing.assert_array_equal(track.lat, data["latitude_deg"][fixed])
+    np.testing.assert_array_equal(track.alt, data["altitude_msl_m"][fixed])
+    result = run(log, IRCHEL)
+    assert result.exit_code == 4, result.output
+    assert "sensor_gps samples (GPS)" in result.stdout and "track enters nfz[3]" in result.stderr
 
 
 def test_gps_without_any_3d_fix_is_refused_saying_so(tmp_path):
