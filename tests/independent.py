@@ -33,6 +33,14 @@ def enu(lat: float, lon: float, h: float, lat0: float, lon0: float, h0: float) -
     return np.array([east @ d, north @ d, up @ d])
 
 
+def local(lat: float, lon: float, h: float, lat0: float, lon0: float, h0: float) -> np.ndarray:
+    """The scenario frame uavplan.geodesy documents, rebuilt from the textbook: x, y the
+    east and north ENU coordinates of the point's foot at the origin's altitude h0, z the
+    altitude above h0 (m)."""
+    east, north, _ = enu(lat, lon, h0, lat0, lon0, h0)
+    return np.array([east, north, h - h0])
+
+
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     """Distance (m) from point ``p`` to the segment a-b: project, clamp, measure."""
     ab = b - a
@@ -41,8 +49,9 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float
     return float(np.linalg.norm(a + t * ab - p))
 
 
-def file_legs(path, suffix, origin: dict):
-    """Flown polyline (local ENU m) read from a .plan with json or a .waypoints with pymavlink.
+def file_geodetic_legs(path, suffix) -> np.ndarray:
+    """Flown polyline (m, 3) of latitude deg, longitude deg, altitude m AMSL read from a
+    .plan with json or a .waypoints with pymavlink.
 
     Our missions fly: home (ground) -> straight up to the takeoff altitude -> every
     positional item in order; a LAND item adds the descent at its position.
@@ -57,10 +66,7 @@ def file_legs(path, suffix, origin: dict):
         first, *items = loader.wpoints
         home = [first.x, first.y, first.z]
         rows = [(w.command, w.frame, w.x, w.y, w.z) for w in items]
-    def local(lat, lon, alt):
-        return enu(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
-
-    points = [local(*home)]
+    points = [tuple(home)]
     rows_alt = [0.0]  # relative altitude of the last position
     for command, frame, lat, lon, alt in rows:
         if frame != mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT:
@@ -68,12 +74,18 @@ def file_legs(path, suffix, origin: dict):
                                mavlink.MAV_CMD_DO_CHANGE_SPEED)
             continue
         if command == mavlink.MAV_CMD_NAV_TAKEOFF:
-            points.append(local(home[0], home[1], home[2] + alt))
+            points.append((home[0], home[1], home[2] + alt))
         if command == mavlink.MAV_CMD_NAV_LAND:
-            points.append(local(lat, lon, home[2] + rows_alt[-1]))
-        points.append(local(lat, lon, home[2] + alt))
+            points.append((lat, lon, home[2] + rows_alt[-1]))
+        points.append((lat, lon, home[2] + alt))
         rows_alt.append(alt)
-    return np.array(points)
+    return np.array(points, dtype=float)
+
+
+def file_legs(path, suffix, origin: dict):
+    """:func:`file_geodetic_legs` in the scenario's local frame (m, :func:`local`)."""
+    return np.array([local(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
+                     for lat, lon, alt in file_geodetic_legs(path, suffix)])
 
 
 def leg_clearance(path: Path, scenario: dict) -> float:

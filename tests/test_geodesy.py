@@ -1,4 +1,7 @@
-"""Local ENU <-> geodetic against geographiclib and a textbook ECEF formula."""
+"""Local metres <-> geodetic against geographiclib and a textbook ECEF formula.
+
+The local frame (uavplan.geodesy): x, y the ENU east/north of the point's foot at the
+origin's altitude, z the altitude above the origin's."""
 
 from __future__ import annotations
 
@@ -45,9 +48,9 @@ def test_geodesic_endpoints_at_10_km_land_where_geographiclib_puts_them(origin):
         horizontal = math.atan2(local[0], local[1])
         sideways = 10_000.0 * abs(math.remainder(horizontal - math.radians(azimuth), math.tau))
         assert sideways < 0.01
-        # the chord is shorter than the 10 km arc by s^3 / (24 R^2) ~ 1 mm
+        # the plan view is shorter than the 10 km arc by s^3 / (6 R^2) ~ 4 mm
         assert abs(np.linalg.norm(local) - 10_000.0) < 0.01
-        assert local[2] < 0  # the ellipsoid falls away below the tangent plane
+        assert local[2] == 0.0  # the origin's level surface is z = 0, not the tangent plane
 
 
 @pytest.mark.parametrize("origin", ORIGINS)
@@ -62,18 +65,34 @@ def test_local2geodetic_keeps_the_azimuth_geographiclib_measures(origin):
 
 
 @pytest.mark.parametrize("origin", ORIGINS)
-def test_agrees_with_textbook_ecef_enu_to_a_millimetre(origin):
+@pytest.mark.parametrize("reach", [10_000.0, 100_000.0])
+def test_agrees_with_textbook_ecef_enu_to_a_millimetre(origin, reach):
     rng = np.random.default_rng(5)
-    points = rng.uniform([-10_000, -10_000, -50], [10_000, 10_000, 500], (50, 3))
+    points = rng.uniform([-reach, -reach, -50], [reach, reach, 500], (50, 3))
     geo = local2geodetic(points, origin)
     for p, (lat, lon, h) in zip(points, geo, strict=True):
-        assert np.linalg.norm(_textbook_enu(lat, lon, h, origin) - p) < 1e-3
+        foot = _textbook_enu(lat, lon, origin.alt, origin)
+        assert np.linalg.norm(foot[:2] - p[:2]) < 1e-3
+        assert abs(h - origin.alt - p[2]) < 1e-6  # z is the altitude above the origin's
+
+
+@pytest.mark.parametrize("distance", [5_000.0, 8_000.0, 40_000.0])
+def test_a_level_leg_far_out_stays_at_its_altitude(distance):
+    """z is height above the origin's level surface: a point at z = 72 m is 72 m above
+    origin.alt wherever it is, not d^2/2R higher as on the tangent plane (5 m at 8 km)."""
+    origin = ORIGINS[0]
+    geo = local2geodetic([[distance, 0.0, 72.0], [0.0, distance, 72.0]], origin)
+    assert np.abs(geo[:, 2] - (origin.alt + 72.0)).max() < 1e-9
+    for point in geo:  # the tangent plane's up is d^2/2R lower: 5.0 m at 8 km
+        drop = 72.0 - _textbook_enu(*point, origin)[2]
+        assert drop == pytest.approx(distance**2 / (2 * 6.38e6), rel=0.01)
 
 
 @pytest.mark.parametrize("origin", ORIGINS)
-def test_round_trip_is_exact_to_a_micrometre(origin):
+@pytest.mark.parametrize("reach", [10_000.0, 500_000.0])
+def test_round_trip_is_exact_to_a_micrometre(origin, reach):
     rng = np.random.default_rng(7)
-    points = rng.uniform([-10_000, -10_000, 0], [10_000, 10_000, 120], (200, 3))
+    points = rng.uniform([-reach, -reach, 0], [reach, reach, 120], (200, 3))
     back = geodetic2local(local2geodetic(points, origin), origin)
     assert np.abs(back - points).max() < 1e-6
 

@@ -90,9 +90,8 @@ def test_items_are_takeoff_speed_waypoints_end(irchel):
     assert abs(takeoff.z - s.start[2]) < 0.01  # relative altitude = local z at these ranges
     goal = local2geodetic(s.goal, s.origin)[0]
     assert (waypoints[-1].x, waypoints[-1].y) == (deg_to_e7(goal[0]), deg_to_e7(goal[1]))
-    # relative altitude is the height above home: local z plus the tangent plane's rise
-    rise = (s.goal[0] ** 2 + s.goal[1] ** 2 - s.start[0] ** 2 - s.start[1] ** 2) / (2 * 6.371e6)
-    assert rise > 0.02 and abs(waypoints[-1].z - (s.goal[2] + rise)) <= 0.005  # 1 cm steps
+    # relative altitude is the height above home, local z at any range (1 cm steps)
+    assert abs(waypoints[-1].z - s.goal[2]) <= 0.005
 
 
 @pytest.mark.parametrize(("end", "command", "z"), [
@@ -402,8 +401,7 @@ def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_
     route = exported.report.route.points
     assert np.linalg.norm(route[1, :2] - route[2, :2]) < 0.02  # climb top is the takeoff
     assert np.linalg.norm(route[2] - s.start) < 0.02
-    tilt = np.linalg.norm(route[0, :2] - s.start[:2])  # the geodetic vertical is tilted
-    assert tilt == pytest.approx(140 * offset / 6.38e6, rel=0.01)
+    assert np.linalg.norm(route[0] - [*s.start[:2], 0.0]) < 0.02  # home under the start
     out = tmp_path / "far.plan"
     write_mission(out, exported.mission, s)
     check = CliRunner().invoke(main, ["check", str(out), str(write_scene(data))])
@@ -412,13 +410,12 @@ def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_
     assert np.linalg.norm(legs[2] - s.start) < 0.02 and np.linalg.norm(legs[-2] - s.goal) < 0.02
 
 
-@pytest.mark.parametrize("offset, fenced", [(0.0, True), (40_000.0, False)])
-def test_a_fence_column_leaning_onto_a_high_leg_is_left_out(offset, fenced):
-    """40 km from the origin the autopilot's fence column (the geodetic vertical over
-    the footprint) leans about 6 mrad from local z: 0.5 m at 80 m up, so a leg passing
-    0.3 m beside the footprint there would be inside the column the vehicle enforces."""
-    from uavplan.geodesy import geodetic2local, local2geodetic
-    from uavplan.mission.fence import column_lean
+@pytest.mark.parametrize("offset", [0.0, 40_000.0])
+def test_a_fence_column_is_the_local_vertical_far_out(offset):
+    """The autopilot's fence column is the geodetic vertical over the footprint, the
+    local vertical at any distance (uavplan.geodesy): a leg 0.3 m beside the footprint
+    60 m above its ceiling stays out of the column 40 km out as at the origin, and one
+    0.005 m beside it (within the 1e-7 degree rounding) is taken as entering it."""
     from uavplan.mission.safety import FlownRoute
 
     base = np.array([offset, 0.0, 0.0])
@@ -428,12 +425,13 @@ def test_a_fence_column_leaning_onto_a_high_leg_is_left_out(offset, fenced):
                              goal=(base + [99, -40, 80]).tolist(),
                              nfz=[{"shape": "cylinder", "center": (base[:2] + [50, 0]).tolist(),
                                    "radius": 5.0, "ceiling": 20.0}]))
-    leg = np.array([base + [0, 5.3, 80], base + [100, 5.3, 80]])  # 0.3 m beside, 60 m above
-    route = FlownRoute(leg, ["home", "seq 1"], np.array([True]))
-    lean = column_lean(leg, s)
-    assert (lean < 0.3) == fenced
-    assert cylinder_entered(route, s)[0] == (not fenced)
-    # the lean is what the geodetic vertical does: at 80 m up, down to local z = 0
-    up = local2geodetic(leg, s.origin)
-    up[:, 2] -= 80.0
-    assert lean >= np.linalg.norm(geodetic2local(up, s.origin)[:, :2] - leg[:, :2], axis=1).max()
+    for beside, entered in ((5.3, False), (5.005, True)):
+        leg = np.array([base + [0, beside, 80], base + [100, beside, 80]])
+        route = FlownRoute(leg, ["home", "seq 1"], np.array([True]))
+        assert cylinder_entered(route, s)[0] == entered
+    # what the autopilot enforces: a fixed latitude and longitude, local (x, y) at any z
+    from uavplan.geodesy import geodetic2local, local2geodetic
+
+    column = local2geodetic([base + [50, 5.3, 0], base + [50, 5.3, 80]], s.origin)
+    assert np.allclose(column[0, :2], column[1, :2], rtol=0, atol=1e-12)
+    assert np.abs(geodetic2local(column, s.origin)[:, :2] - (base[:2] + [50, 5.3])).max() < 1e-6

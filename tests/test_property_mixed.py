@@ -31,7 +31,7 @@ import shapely
 from click.testing import CliRunner
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
-from independent import enu, file_legs, point_segment_distance
+from independent import file_legs, local, point_segment_distance
 
 from uavplan import auto
 from uavplan.cli import main
@@ -121,13 +121,9 @@ def _flies_over(legs: np.ndarray, zones: list[dict]) -> bool:
 
 
 def _local_at(lat: float, lon: float, z: float) -> np.ndarray:
-    """Local (x, y) where the geodetic vertical through (lat, lon) is at local height ``z``
-    (far from the origin that vertical tilts from the local z axis, 1 mrad per 6.4 km)."""
-    h = ORIGIN["alt"]
-    for _ in range(4):  # far out the local plane lies above the ellipsoid (curvature)
-        p = enu(lat, lon, h, ORIGIN["lat"], ORIGIN["lon"], ORIGIN["alt"])
-        h -= p[2] - z
-    return p[:2]
+    """Local (x, y) of the geodetic vertical through (lat, lon), at any height ``z``: the
+    scenario frame's x, y are those of the foot at the origin's altitude."""
+    return local(lat, lon, ORIGIN["alt"] + z, ORIGIN["lat"], ORIGIN["lon"], ORIGIN["alt"])[:2]
 
 
 def _check_fence(doc: dict, legs: np.ndarray, data: dict) -> None:

@@ -6,15 +6,13 @@ exporter decide feasibility on the same geometry.
   keeps every chord that much clear of the clearance, so the planner calls a path
   feasible only when its polyline (exact segment distances) does too.
 * **The vertical legs.** A multirotor climbs from home to its takeoff altitude and
-  descends when it lands along the geodetic vertical (fixed latitude and longitude).
-  The local frame is the plane tangent to WGS84 at the origin, so that vertical
-  tilts from the local z axis by the angle between the two normals: about 1 mrad per
-  6.4 km from the origin (0.9 m over a 140 m climb 40 km out). **Home** — the start's
-  ground point — is where the geodetic vertical through the start meets the local
-  ground plane z = 0; the takeoff item, at the start's latitude and longitude, then
-  climbs exactly along the column judged here, however far from the origin.
-  The landing descends along the geodetic vertical through the goal to the height of
-  home (relative altitude 0).
+  descends when it lands along the geodetic vertical (fixed latitude and longitude),
+  which in the local frame (:mod:`uavplan.geodesy`) is the vertical at fixed x, y, at
+  any distance from the origin. **Home** — the start's ground point — is
+  (start.x, start.y, 0): on the ground z = 0 (altitude ``origin.alt``) under the
+  start. The takeoff item, at the start's latitude and longitude, climbs exactly the
+  column judged here. The landing descends at the goal to the height of home
+  (relative altitude 0, z = 0).
 
 :func:`check_columns` refuses, before any planning, a scenario whose climb or landing
 descent passes too close to a zone: no path could make its mission safe.
@@ -39,44 +37,20 @@ class BlockedColumnError(InputError):
     """A zone sits on the climb above the start or the landing descent at the goal."""
 
 
-def geodetic_up(points: np.ndarray, scenario: Scenario) -> np.ndarray:
-    """Unit vectors (N, 3), local ENU, of the geodetic vertical at local ``points`` (N, 3)."""
-    from .geodesy import local2geodetic
-
-    geo = local2geodetic(points, scenario.origin)
-    lat, lon = np.radians(geo[:, 0]), np.radians(geo[:, 1])
-    normal = np.column_stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
-    lat0, lon0 = math.radians(scenario.origin.lat), math.radians(scenario.origin.lon)
-    east = [-math.sin(lon0), math.cos(lon0), 0.0]
-    north = [-math.sin(lat0) * math.cos(lon0), -math.sin(lat0) * math.sin(lon0), math.cos(lat0)]
-    up = [math.cos(lat0) * math.cos(lon0), math.cos(lat0) * math.sin(lon0), math.sin(lat0)]
-    return normal @ np.array([east, north, up]).T
-
-
 def home_point(scenario: Scenario) -> np.ndarray:
-    """Home in local ENU metres: the geodetic vertical through the start at z = 0.
-
-    Within a few kilometres of the origin this is (start.x, start.y, 0) to a
-    millimetre; 40 km out it is 0.9 m from it for a 140 m high start.
-    """
-    start = scenario.start
-    up = geodetic_up(start[None], scenario)[0]
-    return start - (start[2] / up[2]) * up
+    """Home in local metres: the ground z = 0 under the start, (start.x, start.y, 0)."""
+    return np.array([scenario.start[0], scenario.start[1], 0.0])
 
 
 def climb_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The takeoff climb (bottom, top), local ENU m: home straight up to the start."""
+    """The takeoff climb (bottom, top), local m: home straight up to the start."""
     return home_point(scenario), scenario.start.astype(float)
 
 
 def landing_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The landing descent (top, bottom), local ENU m: the goal down to home's height."""
-    from .geodesy import local2geodetic
-
-    geo = local2geodetic(np.vstack([home_point(scenario), scenario.goal]), scenario.origin)
+    """The landing descent (top, bottom), local m: the goal straight down to z = 0."""
     goal = scenario.goal.astype(float)
-    drop = geo[1, 2] - geo[0, 2]  # geodetic height of the goal above home
-    return goal, goal - drop * geodetic_up(goal[None], scenario)[0]
+    return goal, np.array([goal[0], goal[1], 0.0])
 
 
 def check_columns(scenario: Scenario, climb: bool = True, landing: bool = True) -> None:

@@ -2,16 +2,15 @@
 
 Conventions:
 
-* **Home** is the start's ground point: where the geodetic vertical through the
-  start meets the scenario's z = 0 plane (:func:`uavplan.flyable.home_point`; within
-  a millimetre of local ``(start.x, start.y, 0)`` near the origin). Its geodetic
-  position comes from pymap3d; ``Home.alt`` is that point's altitude. The takeoff
-  item, at the start's latitude and longitude, then sits exactly above home.
+* **Home** is the start's ground point, local ``(start.x, start.y, 0)``
+  (:func:`uavplan.flyable.home_point`): the start's latitude and longitude at the
+  altitude ``origin.alt`` (:mod:`uavplan.geodesy`). The takeoff item, at the same
+  latitude and longitude, then sits exactly above home.
 * **Altitudes** are ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``: metres above home, so
-  an item's ``z`` is its geodetic altitude minus ``Home.alt`` (= local z up to the
-  tangent plane's rise, mm over a few hundred metres). The vehicle measures
-  relative altitude from where it arms: arm at the planned home, or every
-  altitude shifts by the difference.
+  an item's ``z`` is its geodetic altitude minus ``Home.alt``, which is local z (to
+  the centimetre ``Home.alt`` is rounded to) at any distance from the origin. The
+  vehicle measures relative altitude from where it arms: arm at the planned home, or
+  every altitude shifts by the difference.
 * The vehicle **takes off** straight up at home to the start's altitude, then flies
   straight legs start -> waypoint 1 -> ... -> goal, then the end action.
 * Coordinates are rounded to 1e-7 degree (int32 ``x``/``y``) and altitudes to

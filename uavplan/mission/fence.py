@@ -4,10 +4,11 @@ A fence circle or polygon is 2D: the autopilot forbids the whole infinite vertic
 column over its footprint. Exported with a sphere's radius, a cylinder's circle or a
 prism's polygon, that column contains the zone, so it is conservative horizontally,
 but it also forbids flying over or under the zone, which a 3D plan may legitimately
-do. A zone is therefore exported only when no flown leg (climb and descent included)
-enters its footprint, nor comes within the lean of the geodetic vertical from local z
-(:func:`column_lean`); the others are returned so the caller can say which were left
-out. Items are ordered as a ``.plan`` file and MAVSDK's importer give them back:
+do. The column is the geodetic vertical over the footprint, which is the local
+vertical (:mod:`uavplan.geodesy`) at any distance from the origin. A zone is
+therefore exported only when no flown leg (climb and descent included) comes within
+:data:`FENCE_ROUNDING` of its footprint; the others are returned so the caller can say
+which were left out. Items are ordered as a ``.plan`` file and MAVSDK's importer give them back:
 polygon vertices first (``MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION``, param1 = the
 polygon's vertex count), then circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``,
 param1 = radius, m).
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geodesy import geodetic2local, local2geodetic
+from ..geodesy import local2geodetic
 from ..scenario import Scenario
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
@@ -29,28 +30,16 @@ from .item import (
 )
 from .safety import FlownRoute
 
+FENCE_ROUNDING = 0.01  # m: fence positions are rounded to 1e-7 degree (<= 1.1 cm)
+
 
 def cylinder_entered(route: FlownRoute, scenario: Scenario) -> np.ndarray:
     """(n,) bool: whether any leg of ``route`` passes over, under or through zone i's
-    footprint (its fence column), or comes within :func:`column_lean` of it."""
+    footprint (its fence column), or comes within :data:`FENCE_ROUNDING` of it."""
     if scenario.nfz_count == 0 or len(route.points) < 2:
         return np.zeros(scenario.nfz_count, dtype=bool)
     gap = scenario.zones.footprint_gap(route.points[:-1], route.points[1:])
-    return np.any(gap < column_lean(route.points, scenario), axis=0)
-
-
-def column_lean(points: np.ndarray, scenario: Scenario) -> float:
-    """How far (m, plan view) the fence column over a footprint can be from the local
-    vertical at the heights of ``points`` (n, 3, local ENU): the autopilot's column is
-    the geodetic vertical over the footprint's latitudes and longitudes, which leans
-    from local z by about the distance from the origin over the Earth's radius (6 mrad
-    at 40 km: 0.5 m at 80 m up). The largest shift at the points, 10 % + 1 cm more for
-    what a leg between them may add (the shift is smooth, about z x offset / R)."""
-    up = local2geodetic(points, scenario.origin)
-    up[:, 2] -= points[:, 2]  # down the geodetic vertical to about local z = 0
-    ground = geodetic2local(up, scenario.origin)
-    shift = np.linalg.norm(ground[:, :2] - points[:, :2], axis=1)
-    return float(shift.max()) * 1.1 + 0.01
+    return np.any(gap < FENCE_ROUNDING, axis=0)
 
 
 def exclusion_fence(route: FlownRoute, scenario: Scenario) -> tuple[list[MissionItem], list[int]]:

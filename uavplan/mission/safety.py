@@ -13,10 +13,11 @@ the explicit allow-list :data:`HARMLESS_COMMANDS` of commands that change neithe
 where the vehicle flies nor what its altitudes mean (``DO_SET_HOME``, ``DO_JUMP``,
 ``DO_CHANGE_ALTITUDE``, ``DO_REPOSITION``, ``DO_LAND_START``, unknown numbers ...).
 
-Every leg is judged against every NFZ with the exact segment-sphere distance and,
+Every leg is judged against every NFZ with the exact segment-solid distance and,
 except the climb from and the descent to the ground, against the bounds.
-Geodetic item positions go to the scenario's local frame with pymap3d; relative
-altitudes are taken above the mission's planned home altitude.
+Geodetic item positions go to the scenario's local frame with
+:mod:`uavplan.geodesy` (z = altitude - origin.alt); relative altitudes are taken
+above the mission's planned home altitude.
 """
 
 from __future__ import annotations
