@@ -312,7 +312,9 @@ def test_mixed_zone_missions_pass_check_and_an_independent_shapely_check(scene, 
             run = CliRunner().invoke(main, args)
         assert run.exit_code in (0, 2, 3), (run.exit_code, run.output, run.stderr,
                                              json.dumps(data))
-        if run.exit_code == 2:
+        if run.exit_code == 2 and "takes off to at least" in run.stderr:
+            event("exit 2: the start is lower than the firmware's least takeoff")
+        elif run.exit_code == 2:
             assert "blocks the" in run.stderr, run.stderr
             event("exit 2: climb or landing blocked")
         if run.exit_code == 3:

@@ -44,10 +44,13 @@ from .item import (
 )
 from .model import Home, Mission
 from .reduce import reduce_path
+from .safety import MIN_TAKEOFF
 
 END_ACTIONS = ("rtl", "land", "loiter", "none")
 FIRMWARES = ("ardupilot", "px4")
 QUANTISATION_MARGIN = ROUNDING_MARGIN  # m, 0.02: the planner's feasibility uses the same
+_TAKEOFF_RULES = {"ardupilot": "ArduCopter takes off to at least 1 m",
+                  "px4": "PX4 takes off to at least MIS_TAKEOFF_ALT (default 2.5 m)"}
 _SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1
 _THROTTLE_UNCHANGED = -1.0  # DO_CHANGE_SPEED param3
 
@@ -77,13 +80,19 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
             f"{scenario.source}: start: z = {scenario.start[2]:g} m is on the ground;"
             " a mission needs a takeoff altitude above home (z > 0)"
         )
+    least = MIN_TAKEOFF[settings.firmware]
+    if scenario.start[2] < least:
+        raise InputError(
+            f"{scenario.source}: start: z = {scenario.start[2]:g} m, but"
+            f" {_TAKEOFF_RULES[settings.firmware]}: raise the start to z >= {least:g} m"
+        )
     kept = reduce_path(path, scenario, settings.tolerance, QUANTISATION_MARGIN)
     points = np.vstack([home_point(scenario), path[kept]])  # home, start, waypoints..., goal
     geo = local2geodetic(points, scenario.origin)
     home = Home(lat=deg_to_e7(geo[0, 0]) / 1e7, lon=deg_to_e7(geo[0, 1]) / 1e7,
                 alt=round(float(geo[0, 2]), 2))
     yaw = math.nan if settings.firmware == "px4" else 0.0  # PX4: NaN keeps its yaw mode
-    relative = [(g[0], g[1], round(float(g[2]) - home.alt, 2)) for g in geo[1:]]
+    relative = [(g[0], g[1], _unambiguous(round(float(g[2]) - home.alt, 2))) for g in geo[1:]]
 
     takeoff_lat, takeoff_lon, takeoff_alt = relative[0]
     commands = [_nav(MAV_CMD_NAV_TAKEOFF, takeoff_lat, takeoff_lon, takeoff_alt, param4=yaw)]
@@ -113,6 +122,12 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     ]
     hover = settings.speed if settings.speed is not None else Mission.hover_speed
     return Mission(items=items, home=home, firmware=settings.firmware, hover_speed=hover)
+
+
+def _unambiguous(alt: float) -> float:
+    """``alt`` (m above home, whole cm), 0.00 lifted to 0.01: to ArduPilot a waypoint at
+    altitude 0 means "keep the current altitude" (``ModeAuto::loc_from_cmd``)."""
+    return 0.01 if alt == 0.0 else alt
 
 
 def _nav(command: int, lat: float, lon: float, alt: float, **params: float) -> dict:

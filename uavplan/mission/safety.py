@@ -2,11 +2,17 @@
 
 :func:`flown_route` replays the items from home the way ArduPilot and PX4 fly
 them: ``TAKEOFF`` climbs vertically where the vehicle is (ArduPilot ignores the
-item's position, so one more than ``TAKEOFF_OFFSET`` m away cannot be verified);
-``WAYPOINT`` and ``LOITER_*`` fly straight to their position; ``LAND`` flies
-level to its position, then descends vertically; a position of 0, 0 means
-"here". ``RETURN_TO_LAUNCH`` ends the route: the autopilot flies it at its own
-return altitude, which no mission file records, so it is reported as not checked.
+item's position, so one more than ``TAKEOFF_OFFSET`` m away cannot be verified),
+never below where it is and, from the ground, at least the firmware's smallest
+takeoff height (:data:`MIN_TAKEOFF`); ``WAYPOINT`` and ``LOITER_*`` fly straight to
+their position; ``LAND`` flies level to its position, then descends vertically to
+the ground whatever its altitude (:func:`ground_altitude`); a position of 0, 0 means
+"here". To ArduPilot an altitude of 0 (``z`` below 1 cm: it stores centimetres,
+truncated) means "keep the current altitude" (``ModeAuto::loc_from_cmd``), to PX4 it
+is 0 m (``MissionBlock::get_absolute_altitude_for_item``); a file of neither
+firmware with such an item cannot be verified. ``RETURN_TO_LAUNCH`` ends the route:
+the autopilot flies it at its own return altitude, which no mission file records,
+so it is reported as not checked.
 Anything that does not fly a straight leg (splines, loiter circles, terrain
 frames) cannot be verified and counts as unsafe, and so does every command not on
 the explicit allow-list :data:`HARMLESS_COMMANDS` of commands that change neither
@@ -50,6 +56,10 @@ from .model import Mission
 BOUNDS_SLACK = 0.01  # m: the 1e-7 degree resolution of item coordinates
 TAKEOFF_OFFSET = 0.5  # m: largest horizontal distance of a takeoff position from the climb
 CLEARANCE_SLACK = 1e-6  # m: floating-point slack of the geodetic conversion
+# m: the least a takeoff from the ground climbs: ArduCopter ModeAuto::takeoff_start
+# (current altitude + 1 m when landed), PX4 Mission::calculate_takeoff_altitude
+# (MIS_TAKEOFF_ALT above the ground, default 2.5 m)
+MIN_TAKEOFF = {"ardupilot": 1.0, "px4": 2.5}
 # The only commands the route replay steps over: each changes how or when the vehicle
 # flies, or what its payload does, but never where it flies or what its altitudes mean.
 # Everything else that is not a positional NAV command below (DO_SET_HOME, DO_JUMP,
@@ -150,16 +160,18 @@ class SafetyReport:
 
 
 def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
-    """Replay ``mission.items`` from home into local ENU legs (see the module docstring)."""
+    """Replay ``mission.items`` from home into local legs (see the module docstring)."""
     if mission.home is None:
         raise InputError("the mission has no home position: relative altitudes are undefined")
     home = mission.home
+    ground = ground_altitude(mission, scenario)
     coords = [(home.lat, home.lon, home.alt)]
     labels = ["home"]
     airborne: list[bool] = []
     unverified: list[str] = []
     return_seq = None
     climb_tops: list[int] = []  # index into coords of each takeoff's top of climb
+    on_ground = True
 
     def go(lat: float, lon: float, alt: float, label: str, in_air: bool) -> None:
         coords.append((lat, lon, alt))
@@ -190,13 +202,32 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         lat, lon = (here_lat, here_lon) if item.x == 0 and item.y == 0 else (item.lat, item.lon)
         alt = item.z + home.alt if item.frame in _RELATIVE else item.z
         if cmd == MAV_CMD_NAV_TAKEOFF:
+            least = MIN_TAKEOFF.get(mission.firmware, max(MIN_TAKEOFF.values()))
+            if on_ground and mission.firmware not in MIN_TAKEOFF and alt < here_alt + least:
+                unverified.append(f"{label}: a takeoff to less than {least:g} m above the"
+                                  " ground climbs higher on some firmwares, and the file"
+                                  " names none; it cannot be verified")
+            alt = max(alt, here_alt + (least if on_ground else 0.0))  # never descends
             go(here_lat, here_lon, alt, f"{label} (climb)", False)
             climb_tops.append(len(coords) - 1)
             go(lat, lon, alt, label, True)
+            on_ground = False
         elif cmd == MAV_CMD_NAV_LAND:
             go(lat, lon, here_alt, f"{label} (approach)", True)
-            go(lat, lon, alt, label, False)
+            go(lat, lon, min(here_alt, ground), label, False)
+            on_ground = True
         else:
+            if _keeps_altitude(item.z):
+                if mission.firmware == "ardupilot" and cmd == MAV_CMD_NAV_LOITER_TO_ALT:
+                    unverified.append(f"{label}: LOITER_TO_ALT at altitude 0 flies level, then"
+                                      " to 0 m above home: it cannot be verified")
+                elif mission.firmware == "ardupilot":
+                    alt = here_alt
+                elif mission.firmware != "px4":
+                    unverified.append(
+                        f"{label}: altitude 0 means 'keep the current altitude' to ArduPilot"
+                        " and 0 m to PX4, and the file names neither firmware; it cannot be"
+                        " verified")
             go(lat, lon, alt, label, True)
 
     points = geodetic2local(np.array(coords), scenario.origin)
@@ -212,6 +243,22 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         unverified=unverified,
         return_seq=return_seq,
     )
+
+
+def ground_altitude(mission: Mission, scenario: Scenario) -> float:
+    """Where a ``LAND`` descent ends, m AMSL: the ground, whatever the item's altitude.
+
+    The scenario's ground is flat at ``origin.alt`` (z = 0); the mission's home, on the
+    ground too, may be lower: the lower of the two, so no part of the descent is left
+    unjudged.
+    """
+    home = mission.home.alt if mission.home is not None else scenario.origin.alt
+    return min(home, scenario.origin.alt)
+
+
+def _keeps_altitude(z: float) -> bool:
+    """Whether ArduPilot reads altitude ``z`` (m) as 0: it stores ``int32(z * 100)`` cm."""
+    return int(np.float32(z) * np.float32(100.0)) == 0
 
 
 def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
