@@ -389,9 +389,10 @@ def test_harmless_commands_are_allowed(irchel, command):
     assert assess(_with_item(build_mission(result.path, s, ExportSettings()), 2, command), s).safe
 
 
-@pytest.mark.parametrize("offset", [40_000.0, 100_000.0])
+@pytest.mark.parametrize("offset", [40_000.0, 100_000.0, 199_800.0])
 def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_scene):
-    """No zones, 40 km / 100 km east: the takeoff climbs where the check expects it."""
+    """No zones, 40 km / 100 km / 199.8 km east (the bounds may reach 200 km): the takeoff
+    climbs where the check expects it."""
     data = scene(bounds={"min": [offset, 0, 0], "max": [offset + 100, 100, 150]},
                  start=[offset + 5, 5, 140], goal=[offset + 95, 90, 120], nfz=[])
     s = parse_scenario(data)

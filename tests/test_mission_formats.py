@@ -350,3 +350,26 @@ def test_polygon_fences_and_rally_points_round_trip_and_match_mavsdk(importers, 
         _assert_same(ours, item, ours.seq, float32=True, file_frames=False)
     (theirs_rally,) = imported.rally_items
     _assert_same(rally[0], theirs_rally, 0, float32=True)
+
+
+@pytest.mark.parametrize("command", ["check", "check-flight"])
+def test_a_waypoints_file_without_home_is_named(command, tmp_path, write_scene):
+    """Only the header: one line naming the file (it said "the mission has no home
+    position" without saying which file)."""
+    from pathlib import Path
+
+    from click.testing import CliRunner
+
+    from uavplan.cli import main
+
+    empty = tmp_path / "header-only.waypoints"
+    empty.write_text("QGC WPL 110\n")
+    scenario = str(write_scene(scene()))
+    args = (["check", str(empty), scenario] if command == "check" else
+            ["check-flight", str(Path(__file__).parent / "flightlogs" / "clean.tlog"),
+             scenario, "--mission", str(empty)])
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (f"uavplan: error: {empty}: the mission has no home position (a"
+                             " .waypoints file holds it in row 0): relative altitudes are"
+                             " undefined\n")

@@ -79,6 +79,15 @@ BAD = {
                       "lat: duplicate key"),
     "duplicate top key": (_nan_text('"clearance": 1.0', '"clearance": 1.0, "clearance": 9'),
                           "clearance: duplicate key"),
+    # issue 15: a duplicate deep in the file is named by its path, not its key alone
+    "deep duplicate key": (json.dumps(scene(nfz=[{"center": [10 + i, 80, 30], "radius": 1}
+                                                 for i in range(22)])).replace(
+        '"center": [31, 80, 30]', '"center": [31, 80, 30], "center": [31, 80, 31]'),
+        "scene.json: nfz[21].center: duplicate key"),
+    # issue 15: a scene 700 km out planned, then failed at export: refused at load
+    "700 km out": (scene(bounds={"min": [700_000, 0, 0], "max": [700_100, 100, 40]},
+                         start=[700_005, 5, 10], goal=[700_095, 90, 20], nfz=[]),
+                   "bounds: the box reaches 700.1 km from the origin, more than the 200 km"),
     "particles 1e9": (_set(["planner", "particles"], 10**9),
                       "planner.particles: 1000000000 is more than the largest accepted, 10000"),
     "iterations 1e30": (_set(["planner", "iterations"], 10**30),

@@ -16,14 +16,18 @@ The local frame is the scenario's, x east, y north, z up, metres about ``origin`
   (fixed x, y), and a level leg (fixed altitude, as autopilots fly between two items
   at one altitude) is a level local segment (fixed z), however far out.
 
-Metric: plan-view distances are those of the tangent plane's projection, shorter
-than on the ground by a factor cos(d/R) (1 - 2e-5 at 40 km) and longer than at
-height z by (R + z)/R (1 + 1.6e-5 at 100 m): sub-centimetre over a scenario.
+Metric: plan-view distances are the tangent plane's projection of the ground's,
+shorter by at most a factor cos(d/R) (radially; 1 - 2e-5 at 40 km, 1 - 5e-4 at
+200 km), and at height z the ground's scale grows by (R + z)/R: a clearance kept in
+local metres is kept in the air above the origin's level (below it, within 1e-4 of
+itself at 600 m down).
 
-Heights: pymap3d treats them as ellipsoidal. Since only differences from
-``origin.alt`` enter, AMSL heights are used as they are: the geoid-ellipsoid
-separation is taken as the origin's over the whole scenario (its slope, the
-deflection of the vertical, typically well under 10 cm per km, is not modelled).
+Heights are used as given (AMSL, as zone files, autopilots and logs state them):
+z = altitude - origin.alt is plain arithmetic, never an ellipsoidal conversion, so
+the geoid does not enter. pymap3d only places the foot in plan view, treating
+``origin.alt`` as an ellipsoidal height: one fixed map (latitude, longitude) -> (x, y)
+that zones, missions and logs all go through alike.
+The bounds may reach :data:`uavplan.scenario.MAX_RANGE` (200 km) from the origin.
 """
 
 from __future__ import annotations

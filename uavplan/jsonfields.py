@@ -4,10 +4,10 @@ Shared by the scenario loader and the ``.plan`` reader: every fault raises the
 reader's error class with a one-line ``"{source}: {field}: {fault}"`` message.
 
 Decoding is stricter than :func:`json.loads`: a key twice in one object is an
-error, integers of more than :data:`MAX_INTEGER_DIGITS` digits are kept as
-:class:`HugeInteger` (so no field accepts them, and Python's 4,300-digit
-int-string limit is never hit), and nesting too deep for the decoder is an error,
-not a ``RecursionError``.
+error naming its path (``nfz[21].center``), integers of more than
+:data:`MAX_INTEGER_DIGITS` digits are kept as :class:`HugeInteger` (so no field accepts
+them, and Python's 4,300-digit int-string limit is never hit), and nesting too deep
+for the decoder is an error, not a ``RecursionError``.
 """
 
 from __future__ import annotations
@@ -45,6 +45,48 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return obj
 
 
+class _Marked(dict):
+    """An object that held ``duplicate`` twice (the second value kept)."""
+
+    duplicate = ""
+
+
+def _marking_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    obj = _Marked() if len({key for key, _ in pairs}) < len(pairs) else {}
+    for key, value in pairs:
+        if key in obj and not obj.duplicate:
+            obj.duplicate = key
+        obj[key] = value
+    return obj
+
+
+def _where_duplicate(text: str) -> str | None:
+    """The path of the first duplicate key in JSON ``text`` (decoded once more, keeping
+    every object), or None if that decoding fails too."""
+    try:
+        return _duplicate_path(json.loads(text, object_pairs_hook=_marking_keys,
+                                          parse_int=_integer))
+    except (RecursionError, ValueError):
+        return None
+
+
+def _duplicate_path(value: Any, where: str = "") -> str | None:
+    """The dotted path (``nfz[21].center``) of the first duplicate key in a document
+    decoded with :func:`_marking_keys`, innermost object first as the decoder meets them."""
+    children = (value.items() if isinstance(value, dict)
+                else enumerate(value) if isinstance(value, list) else ())
+    for key, child in children:
+        at = f"{where}[{key}]" if isinstance(value, list) else (
+            f"{where}.{shown(key)}" if where else shown(key))
+        found = _duplicate_path(child, at)
+        if found is not None:
+            return found
+    if isinstance(value, _Marked):
+        name = shown(value.duplicate)
+        return f"{where}.{name}" if where else name
+    return None
+
+
 def _huge(value: Any) -> Any:
     """A Python int beyond MAX_INTEGER_DIGITS as HugeInteger (float() would overflow and
     str() may hit Python's digit limit); anything else unchanged."""
@@ -73,7 +115,8 @@ class FieldReader:
         except json.JSONDecodeError as err:
             self.fail("", f"not valid JSON: {err.msg} (line {err.lineno}, column {err.colno})")
         except _DuplicateKey as err:
-            self.fail(shown(err.key), "duplicate key (a JSON object holds each key once)")
+            self.fail(_where_duplicate(text) or shown(err.key),
+                      "duplicate key (a JSON object holds each key once)")
         except RecursionError:
             self.fail("", "not a usable JSON document: nested too deeply")
 

@@ -55,6 +55,11 @@ PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
 ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.auto)
 
 MAX_COORDINATE = 1e6  # m: |x|, |y|, |z| of bounds, start, goal and NFZ centres (1000 km)
+# m: how far (plan view) the bounds may reach from the origin. uavplan's straight legs are
+# straight in its plan view (uavplan.geodesy), an autopilot's in its own horizontal frame
+# about home; the two part by about L^2 d / 8R^2 for a leg of L m d m out (< 3 mm for
+# 2 km legs at 200 km) and the plan view's scale drifts by d^2/2R^2 (5e-4 at 200 km).
+MAX_RANGE = 200_000.0
 MAX_LENGTH = 1e6  # m: NFZ radius and clearance
 MAX_ZONE_NAME = 200  # characters of a zone's name
 MAX_POLYGON_VERTICES = 2_000  # per prism (the simplicity test compares every edge pair)
@@ -214,6 +219,10 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
             v.fail("bounds", f"min[{axis}] = {lo:g} is greater than max[{axis}] = {hi:g}")
         if axis < 2 and lo == hi:
             v.fail("bounds", f"min[{axis}] equals max[{axis}]: the box has no area")
+    reach = float(np.hypot(*np.maximum(np.abs(bmin[:2]), np.abs(bmax[:2]))))  # farthest corner
+    if reach > MAX_RANGE:
+        v.fail("bounds", f"the box reaches {reach / 1000:,.1f} km from the origin, more than the"
+               f" {MAX_RANGE / 1000:g} km uavplan plans within: put the origin near the scene")
 
     clearance = v.number(data.get("clearance", 0.0), "clearance")
     if clearance < 0:

@@ -7,11 +7,16 @@ from pathlib import Path
 import click
 
 from ..errors import UnsafeMissionError
-from ..mission.formats import read_mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..scenario import load_scenario
-from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
+from .common import (
+    FiniteRange,
+    airspace_options,
+    load_with_airspace,
+    read_mission_with_home,
+    report_errors,
+)
 
 
 @click.command("check")
@@ -39,7 +44,7 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
       uavplan check missions/irchel-park.plan missions/irchel-park.json
       uavplan check missions/irchel-park.waypoints missions/irchel-park.json --track-margin 0.5
     """
-    loaded = read_mission(mission)
+    loaded = read_mission_with_home(mission)
     margin = track_margin(loaded.firmware, track_margin_m)
     zones = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet=False,
                                loader=load_scenario)

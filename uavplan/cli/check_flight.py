@@ -10,12 +10,11 @@ import numpy as np
 
 from ..errors import UnsafeMissionError
 from ..flightlog import read_track
-from ..mission.formats import read_mission
 from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
 from ..scenario import load_scenario
 from ..track_check import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
-from .common import airspace_options, load_with_airspace, report_errors
+from .common import airspace_options, load_with_airspace, read_mission_with_home, report_errors
 
 
 @click.command("check-flight")
@@ -67,7 +66,7 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     home_alt = None
     notes: list[str] = []
     if mission_file is not None:
-        mission = read_mission(mission_file)
+        mission = read_mission_with_home(mission_file)
         planned = flown_route(mission, loaded_scenario)
         route = planned.points
         home_alt = mission.home.alt if mission.home is not None else None

@@ -100,3 +100,16 @@ def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, qu
     if loaded.airspace_note and not quiet:
         click.echo(loaded.airspace_note, err=True)
     return loaded
+
+
+def read_mission_with_home(path: Path):
+    """The mission file at ``path``, refused (exit 2, naming the file) without a home:
+    its relative altitudes would mean nothing."""
+    from ..mission.formats import read_mission
+    from ..mission.formats.common import MissionFileError
+
+    mission = read_mission(path)
+    if mission.home is None:
+        raise MissionFileError(f"{path}: the mission has no home position (a .waypoints file"
+                               " holds it in row 0): relative altitudes are undefined")
+    return mission
