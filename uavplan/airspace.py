@@ -17,14 +17,15 @@ Both formats are told apart by content, not by name: a GeoJSON ``FeatureCollecti
   ``identifier``, ``name``, ``restriction`` and ``applicability`` properties are read
   as in ED-269 when present.
 
-Positions: [lon, lat] (WGS84 degrees) -> local ENU metres about the scenario origin,
-by pymap3d at the origin's height. Heights: ``AMSL`` -> z = altitude - origin.alt;
-``AGL`` -> z = height above the scenario's flat ground, z = 0 (the scenario has no
-terrain); ``FT`` -> x 0.3048 m. A missing lower limit is the ground (z = 0), a missing
-upper limit unlimited. Polygon holes are not cut out (the zone is the outer ring:
-conservative). A unit or reference we do not support (e.g. ``WGS84`` ellipsoid
-heights) or any malformed zone is :class:`~uavplan.errors.ScenarioError` (exit 2)
-naming the file, the zone's identifier and the field.
+Positions: [lon, lat] (WGS84 degrees) -> the local plan view about the scenario origin
+(:mod:`uavplan.geodesy`). Heights: ``AMSL`` -> z = altitude - origin.alt, which is the
+frame's z at any distance; ``AGL`` -> z = height above the scenario's flat ground,
+z = 0 (the scenario has no terrain); ``FT`` -> x 0.3048 m. A missing lower limit is
+the ground (z = 0), a missing upper limit unlimited. Polygon holes are not cut out
+(the zone is the outer ring: conservative). A unit or reference we do not support
+(e.g. ``WGS84`` ellipsoid heights) or any malformed zone is
+:class:`~uavplan.errors.ScenarioError` (exit 2) naming the file, the zone's identifier
+and the field.
 
 Names: each zone is named for messages (:func:`uavplan.scenario.zone_label`): an ED-269
 zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feature by

@@ -1,7 +1,9 @@
 """Scenario files: the airspace a plan is made in.
 
-A scenario is JSON. Coordinates are metres in a local ENU frame (x east, y north,
-z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
+A scenario is JSON. Coordinates are metres in a local frame (x east, y north, z up
+the height above ``origin.alt``; :mod:`uavplan.geodesy`) whose (0, 0, 0) is ``origin``
+(WGS84 degrees, ``alt`` metres AMSL); the bounds reach at most :data:`MAX_RANGE` from
+it::
 
     {
       "name": "demo",

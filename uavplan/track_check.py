@@ -5,9 +5,10 @@ ENU frame (metres, :mod:`uavplan.geodesy`), time linear along each segment.
 Altitude (``altitude``):
 
 - ``"amsl"`` (default): the log's AMSL altitude, so local z = altitude − ``origin.alt``
-  (to the tangent plane's curvature). Right when the autopilot's AMSL agrees with the
-  scenario's origin, e.g. ArduPilot SITL started with ``--home ...,ALT,...`` or PX4
-  SITL at its home altitude; a real vehicle's GPS/baro altitude may be off by metres.
+  (exactly, at any distance: :mod:`uavplan.geodesy`). Right when the autopilot's
+  AMSL agrees with the scenario's origin, e.g. ArduPilot SITL started with
+  ``--home ...,ALT,...`` or PX4 SITL at its home altitude; a real vehicle's GPS/baro
+  altitude may be off by metres.
 - ``"relative"``: the log's altitude above home plus ``home_alt`` (the mission's
   planned home altitude, else ``origin.alt``): right when the vehicle armed on the
   ground at the planned home.
