@@ -34,7 +34,7 @@ def enu(lat: float, lon: float, h: float, lat0: float, lon0: float, h0: float) -
 
 
 def local(lat: float, lon: float, h: float, lat0: float, lon0: float, h0: float) -> np.ndarray:
-    """The scenario frame uavplan.geodesy documents, rebuilt from the textbook: x, y the
+    """The scenario frame uavplan.world.geodesy documents, rebuilt from the textbook: x, y the
     east and north ENU coordinates of the point's foot at the origin's altitude h0, z the
     altitude above h0 (m)."""
     east, north, _ = enu(lat, lon, h0, lat0, lon0, h0)

@@ -24,7 +24,7 @@ from uavplan.cli import main
 from uavplan.mission.build import ExportSettings, build_mission
 from uavplan.mission.formats import read_mission
 from uavplan.mission.safety import flown_route
-from uavplan.scenario import parse_scenario
+from uavplan.world.scenario import parse_scenario
 
 ORIGIN = {"lat": 47.397742, "lon": 8.545594, "alt": 488.0}
 TAKEOFF, WAYPOINT, LAND = 22, 16, 21

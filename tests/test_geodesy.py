@@ -1,6 +1,6 @@
 """Local metres <-> geodetic against geographiclib and a textbook ECEF formula.
 
-The local frame (uavplan.geodesy): x, y the ENU east/north of the point's foot at the
+The local frame (uavplan.world.geodesy): x, y the ENU east/north of the point's foot at the
 origin's altitude, z the altitude above the origin's."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from geographiclib.geodesic import Geodesic
 
-from uavplan.geodesy import geodetic2local, local2geodetic
-from uavplan.scenario import Origin
+from uavplan.world.geodesy import geodetic2local, local2geodetic
+from uavplan.world.scenario import Origin
 
 ORIGINS = [Origin(47.397742, 8.545594, 488.0), Origin(-35.363261, 149.165230, 584.0),
            Origin(69.5, -20.0, 10.0)]

@@ -17,15 +17,16 @@ from scenes import random_scene
 
 from uavplan import parse_scenario, plan
 from uavplan.cli import main
-from uavplan.errors import InputError, UnsafeMissionError
-from uavplan.flyable import BlockedColumnError
-from uavplan.geodesy import local2geodetic
-from uavplan.mission.build import ExportSettings, build_mission
+from uavplan.core.errors import InputError, UnsafeMissionError
+from uavplan.mission.build import build_mission
 from uavplan.mission.export import export_mission
 from uavplan.mission.fence import cylinder_entered
 from uavplan.mission.formats import write_mission
 from uavplan.mission.item import MissionItem, deg_to_e7
 from uavplan.mission.safety import HARMLESS_COMMANDS, assess, ensure_safe, flown_route
+from uavplan.mission.settings import ExportSettings
+from uavplan.planning.flyable import BlockedColumnError
+from uavplan.world.geodesy import local2geodetic
 
 ROOT = Path(__file__).resolve().parent.parent
 UNSEEN_SEEDS = range(100, 108)
@@ -263,7 +264,7 @@ def test_zones_on_the_climb_or_descent_are_refused_before_planning(start, goal, 
     monkeypatch.chdir(tmp_path)
     data = scene(start=start, goal=goal, nfz=[zone])
     s = parse_scenario(data)
-    monkeypatch.setattr("uavplan.planner.optimise", _must_not_run)
+    monkeypatch.setattr("uavplan.planning.swarm.optimise", _must_not_run)
     with pytest.raises(BlockedColumnError, match=re.escape(f"nfz[0] blocks {blocked}")) as caught:
         plan(s)
     assert caught.value.exit_code == 2
@@ -414,9 +415,9 @@ def test_a_start_far_from_the_origin_exports_and_checks(tmp_path, offset, write_
 @pytest.mark.parametrize("offset", [0.0, 40_000.0])
 def test_a_fence_column_is_the_local_vertical_far_out(offset):
     """The autopilot's fence column is the geodetic vertical over the footprint, the
-    local vertical at any distance (uavplan.geodesy): a leg 0.3 m beside the footprint
-    60 m above its ceiling stays out of the column 40 km out as at the origin, and one
-    0.005 m beside it (within the 1e-7 degree rounding) is taken as entering it."""
+    local vertical at any distance (uavplan.world.geodesy): a leg 0.3 m beside the
+    footprint 60 m above its ceiling stays out of the column 40 km out as at the origin,
+    and one 0.005 m beside it (within the 1e-7 degree rounding) is taken as entering it."""
     from uavplan.mission.safety import FlownRoute
 
     base = np.array([offset, 0.0, 0.0])
@@ -431,7 +432,7 @@ def test_a_fence_column_is_the_local_vertical_far_out(offset):
         route = FlownRoute(leg, ["home", "seq 1"], np.array([True]))
         assert cylinder_entered(route, s)[0] == entered
     # what the autopilot enforces: a fixed latitude and longitude, local (x, y) at any z
-    from uavplan.geodesy import geodetic2local, local2geodetic
+    from uavplan.world.geodesy import geodetic2local, local2geodetic
 
     column = local2geodetic([base + [50, 5.3, 0], base + [50, 5.3, 80]], s.origin)
     assert np.allclose(column[0, :2], column[1, :2], rtol=0, atol=1e-12)

@@ -3,8 +3,8 @@
 Conventions:
 
 * **Home** is the start's ground point, local ``(start.x, start.y, 0)``
-  (:func:`uavplan.flyable.home_point`): the start's latitude and longitude at the
-  altitude ``origin.alt`` (:mod:`uavplan.geodesy`). The takeoff item, at the same
+  (:func:`uavplan.planning.flyable.home_point`): the start's latitude and longitude at the
+  altitude ``origin.alt`` (:mod:`uavplan.world.geodesy`). The takeoff item, at the same
   latitude and longitude, then sits exactly above home.
 * **Altitudes** are ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``: metres above home, so
   an item's ``z`` is its geodetic altitude minus ``Home.alt``, which is local z (to
@@ -22,14 +22,13 @@ Conventions:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..flyable import ROUNDING_MARGIN, home_point
-from ..geodesy import local2geodetic
-from ..scenario import Scenario
+from ..core.errors import InputError
+from ..planning.flyable import ROUNDING_MARGIN, home_point
+from ..world.geodesy import local2geodetic
+from ..world.scenario import Scenario
 from .item import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_LAND,
@@ -45,26 +44,13 @@ from .item import (
 from .model import Home, Mission
 from .reduce import reduce_path
 from .safety import MIN_TAKEOFF
+from .settings import END_ACTIONS, FIRMWARES, ExportSettings
 
-END_ACTIONS = ("rtl", "land", "loiter", "none")
-FIRMWARES = ("ardupilot", "px4")
 QUANTISATION_MARGIN = ROUNDING_MARGIN  # m, 0.02: the planner's feasibility uses the same
 _TAKEOFF_RULES = {"ardupilot": "ArduCopter takes off to at least 1 m",
                   "px4": "PX4 takes off to at least MIS_TAKEOFF_ALT (default 2.5 m)"}
 _SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1
 _THROTTLE_UNCHANGED = -1.0  # DO_CHANGE_SPEED param3
-
-
-@dataclass(frozen=True)
-class ExportSettings:
-    """How a path becomes a mission. Metres and metres per second."""
-
-    end: str = "land"  # one of END_ACTIONS; land keeps every flown leg checked
-    speed: float | None = None  # ground speed set after takeoff; None keeps the vehicle's
-    acceptance_radius: float = 1.0  # waypoint param2
-    tolerance: float = 1.0  # largest distance of a leg from the smoothed path
-    max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
-    firmware: str = "ardupilot"  # one of FIRMWARES
 
 
 def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings) -> Mission:

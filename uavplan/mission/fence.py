@@ -5,7 +5,7 @@ column over its footprint. Exported with a sphere's radius, a cylinder's circle 
 prism's polygon, that column contains the zone, so it is conservative horizontally,
 but it also forbids flying over or under the zone, which a 3D plan may legitimately
 do. The column is the geodetic vertical over the footprint, which is the local
-vertical (:mod:`uavplan.geodesy`) at any distance from the origin. A zone is
+vertical (:mod:`uavplan.world.geodesy`) at any distance from the origin. A zone is
 therefore exported only when no flown leg (climb and descent included) comes within
 :data:`FENCE_ROUNDING` of its footprint; the others are returned so the caller can say
 which were left out. Items are ordered as a ``.plan`` file and MAVSDK's importer give them back:
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geodesy import local2geodetic
-from ..scenario import Scenario
+from ..world.geodesy import local2geodetic
+from ..world.scenario import Scenario
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,

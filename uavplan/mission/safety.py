@@ -22,7 +22,7 @@ where the vehicle flies nor what its altitudes mean (``DO_SET_HOME``, ``DO_JUMP`
 Every leg is judged against every NFZ with the exact segment-solid distance and,
 except the climb from and the descent to the ground, against the bounds.
 Geodetic item positions go to the scenario's local frame with
-:mod:`uavplan.geodesy` (z = altitude - origin.alt); relative altitudes are taken
+:mod:`uavplan.world.geodesy` (z = altitude - origin.alt); relative altitudes are taken
 above the mission's planned home altitude.
 """
 
@@ -33,9 +33,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from ..errors import InputError, UnsafeMissionError
-from ..geodesy import geodetic2local
-from ..scenario import Scenario, zone_label
+from ..core.errors import InputError, UnsafeMissionError
+from ..world.geodesy import geodetic2local
+from ..world.scenario import Scenario, zone_label
 from .item import (
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LAST,

@@ -27,15 +27,25 @@ z = altitude - origin.alt is plain arithmetic, never an ellipsoidal conversion, 
 the geoid does not enter. pymap3d only places the foot in plan view, treating
 ``origin.alt`` as an ellipsoidal height: one fixed map (latitude, longitude) -> (x, y)
 that zones, missions and logs all go through alike.
-The bounds may reach :data:`uavplan.scenario.MAX_RANGE` (200 km) from the origin.
+The bounds may reach :data:`uavplan.world.scenario.MAX_RANGE` (200 km) from the origin.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pymap3d
 
-from .scenario import Origin
+
+@dataclass(frozen=True)
+class Origin:
+    """Geodetic origin of the local frame: WGS84 degrees, altitude metres AMSL."""
+
+    lat: float
+    lon: float
+    alt: float
+
 
 _FOOT_TOLERANCE = 1e-7  # m: how close to the level surface the foot is found
 _FOOT_ITERATIONS = 8  # the height error shrinks ~ (d/R)^2 a step: 2-3 steps suffice

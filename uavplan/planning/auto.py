@@ -1,11 +1,11 @@
 """The default planner (``-a auto``): exact global routes, pulled taut, then checked.
 
 1. **Global routes.** Every zone is seen as a sphere or a vertical column
-   (:class:`uavplan.columns.Columns`: cylinders as they are, small prisms by their own
-   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.cruise`):
+   (:class:`uavplan.planning.columns.Columns`: cylinders as they are, small prisms by their own
+   polygons, large ones covered by columns). *Profile routes* (:mod:`uavplan.planning.cruise`):
    for the straight altitude profile from start to goal and for cruise altitudes
    between the higher end and the top of the bounds
-   (:func:`~uavplan.cruise.cruise_levels`), the exact shortest plan-view track among
+   (:func:`~uavplan.planning.cruise.cruise_levels`), the exact shortest plan-view track among
    the discs the zones show to the altitudes flown there, lifted onto the profile.
    *Plane routes* (3D scenarios with spheres): the same exact solver in :data:`TILTS`
    planes through start and goal (turned about the start-goal line) plus a
@@ -14,18 +14,18 @@
    spheres). A planar scenario is the straight profile of a flat box. Every search runs
    in a corridor about the start-goal line that widens until the route is proven
    shortest or it would hold :data:`MAX_DISCS` discs
-   (:func:`uavplan.exact.corridor_route`), so thousands of zones cost little; planes
+   (:func:`uavplan.planning.exact.corridor_route`), so thousands of zones cost little; planes
    and profiles stop when :data:`ROUTE_WORK` is spent (work counted, not timed: a plan
    does not depend on the machine's speed or load).
 2. **Taut.** The shortest route that passes the check is pulled taut against the exact
-   solids (:func:`uavplan.taut.tighten`).
+   solids (:func:`uavplan.planning.taut.tighten`).
 3. **Fallbacks.** When no route passes, a 26-connected lattice over the bounds
-   (:mod:`uavplan.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
+   (:mod:`uavplan.planning.lattice`, Dijkstra, then pulled taut; 3D only). When that fails too,
    the paper's n-PSO is restarted with fresh seeds until a feasible path appears, at
    most :data:`FALLBACK_RESTARTS` times (each restart is refused like ``-a npso`` when
    its work is too large); the lattice says why there is no path when it can.
 4. **Check.** Every candidate is judged like every other plan (the scenario's exact
-   :class:`~uavplan.zones.Zones`): its polyline must clear every zone by clearance + the
+   :class:`~uavplan.world.zones.Zones`): its polyline must clear every zone by clearance + the
    exporter's rounding margin, exact segment distances, and stay in the bounds. The
    shortest that passes wins.
 
@@ -45,7 +45,7 @@ import numpy as np
 from .cost import path_lengths
 from .cruise import CLIMB_SLOPE, STEEP_SLOPE, cruise_levels, cruise_route
 from .exact import PlaneRoute, WorkBudget, plane_route
-from .flyable import check_columns, required_clearance
+from .flyable import required_clearance
 from .taut import tighten
 
 ROUTE_INFLATE = 0.05  # m beyond the clearance: covers the 2 cm rounding margin and more
@@ -62,24 +62,10 @@ _OUTPUT_SPACING = 0.5  # m, as the planner's output samples
 _MAX_OUTPUT = 5000
 
 
-def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, handles=None,
-         samples=None, progress=None, climb: bool = True, landing: bool = True):
-    """:func:`uavplan.planner.plan` for ``algorithm`` ``"auto"`` (the scenario's default),
-    without importing the swarm or scipy.interpolate (start-up time of ``uavplan plan``)."""
-    scenario = scenario.with_planner(algorithm=algorithm, particles=particles,
-                                     iterations=iterations, seed=seed, handles=handles,
-                                     samples=samples)
-    if scenario.planner.algorithm != "auto":
-        from .planner import plan as swarm_plan
-
-        return swarm_plan(scenario, progress=progress, climb=climb, landing=landing)
-    check_columns(scenario, climb=climb, landing=landing)
-    return plan_auto(scenario, progress)
-
-
 def plan_auto(scenario, progress=None):
     """Plan ``scenario`` (planner settings already applied, climb and landing checked) with
-    the default pipeline; a :class:`~uavplan.result.PlanResult`, ``algorithm`` ``"auto"``."""
+    the default pipeline; a :class:`~uavplan.planning.result.PlanResult`, ``algorithm``
+    ``"auto"``."""
     from .columns import Columns
 
     began = time.perf_counter()
@@ -200,7 +186,7 @@ def best_plane_route(scenario, inflate: float = ROUTE_INFLATE,
 
 def densify(points: np.ndarray, spacing: float) -> np.ndarray:
     """The polyline with points added so that no gap exceeds ``spacing`` (as
-    :func:`uavplan.spline.densify`, without importing scipy.interpolate)."""
+    :func:`uavplan.planning.spline.densify`, without importing scipy.interpolate)."""
     steps = np.diff(points, axis=0)
     pieces = np.maximum(np.ceil(np.linalg.norm(steps, axis=1) / spacing), 1).astype(int)
     owner = np.repeat(np.arange(len(steps)), pieces)
@@ -224,13 +210,13 @@ def _planar_reason(scenario) -> str:
 def _fallback(scenario, began: float, progress, reason: str = ""):
     """n-PSO runs (seed, seed + 1, ...) until one is feasible, at most
     :data:`FALLBACK_RESTARTS`."""
-    from .planner import plan as swarm_plan
+    from .swarm import plan_swarm  # the swarm and scipy.interpolate, only when it runs
 
     seed = scenario.planner.seed
     result = None
     while result is None or (not result.feasible
                              and seed - scenario.planner.seed < FALLBACK_RESTARTS):
-        result = swarm_plan(scenario.with_planner(algorithm="npso", seed=seed % 2**64),
+        result = plan_swarm(scenario.with_planner(algorithm="npso", seed=seed % 2**64),
                             climb=False, landing=False)
         seed += 1
     result.algorithm = "auto"
