@@ -51,8 +51,14 @@ def fly(waypoints: np.ndarray, origin: Origin, speed: float = 5.0, rate: float =
     times = np.arange(0.0, arrive[-1] + wait, 1.0 / rate) + 3.0  # boots 3 s before the log
     local = np.column_stack([np.interp(times - 3.0, arrive, waypoints[:, i]) for i in range(3)])
     local[:, 2] += ground - waypoints[0, 2]
-    lat, lon, alt = pymap3d.enu2geodetic(local[:, 0], local[:, 1], local[:, 2],
-                                         origin.lat, origin.lon, origin.alt)
+    # the scenario frame: x, y those of the point's foot at the origin's altitude (found
+    # along the tangent plane's normal), z the altitude above it
+    up = np.zeros(len(local))
+    for _ in range(4):
+        lat, lon, alt = pymap3d.enu2geodetic(local[:, 0], local[:, 1], up,
+                                             origin.lat, origin.lon, origin.alt)
+        up -= alt - origin.alt
+    alt = origin.alt + local[:, 2]
     lat, lon, alt = np.round(lat, 7), np.round(lon, 7), np.round(alt, 3)
     home = alt[0] if home_alt is None else home_alt
     return np.column_stack([times, lat, lon, alt, np.round(alt - home, 3)])

@@ -34,6 +34,14 @@ def enu(lat: float, lon: float, h: float, lat0: float, lon0: float, h0: float) -
     return np.array([east @ d, north @ d, up @ d])
 
 
+def local(lat: float, lon: float, h: float, lat0: float, lon0: float, h0: float) -> np.ndarray:
+    """The scenario frame uavplan.world.geodesy documents, rebuilt from the textbook: x, y the
+    east and north ENU coordinates of the point's foot at the origin's altitude h0, z the
+    altitude above h0 (m)."""
+    east, north, _ = enu(lat, lon, h0, lat0, lon0, h0)
+    return np.array([east, north, h - h0])
+
+
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     """Distance (m) from point ``p`` to the segment a-b: project, clamp, measure."""
     ab = b - a
@@ -42,8 +50,9 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float
     return float(np.linalg.norm(a + t * ab - p))
 
 
-def file_legs(path, suffix, origin: dict):
-    """Flown polyline (local ENU m) read from a .plan with json or a .waypoints with pymavlink.
+def file_geodetic_legs(path, suffix) -> np.ndarray:
+    """Flown polyline (m, 3) of latitude deg, longitude deg, altitude m AMSL read from a
+    .plan with json or a .waypoints with pymavlink.
 
     Our missions fly: home (ground) -> straight up to the takeoff altitude -> every
     positional item in order; a LAND item adds the descent at its position.
@@ -58,10 +67,7 @@ def file_legs(path, suffix, origin: dict):
         first, *items = loader.wpoints
         home = [first.x, first.y, first.z]
         rows = [(w.command, w.frame, w.x, w.y, w.z) for w in items]
-    def local(lat, lon, alt):
-        return enu(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
-
-    points = [local(*home)]
+    points = [tuple(home)]
     rows_alt = [0.0]  # relative altitude of the last position
     for command, frame, lat, lon, alt in rows:
         if frame != mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT:
@@ -69,12 +75,18 @@ def file_legs(path, suffix, origin: dict):
                                mavlink.MAV_CMD_DO_CHANGE_SPEED)
             continue
         if command == mavlink.MAV_CMD_NAV_TAKEOFF:
-            points.append(local(home[0], home[1], home[2] + alt))
+            points.append((home[0], home[1], home[2] + alt))
         if command == mavlink.MAV_CMD_NAV_LAND:
-            points.append(local(lat, lon, home[2] + rows_alt[-1]))
-        points.append(local(lat, lon, home[2] + alt))
+            points.append((lat, lon, home[2] + rows_alt[-1]))
+        points.append((lat, lon, home[2] + alt))
         rows_alt.append(alt)
-    return np.array(points)
+    return np.array(points, dtype=float)
+
+
+def file_legs(path, suffix, origin: dict):
+    """:func:`file_geodetic_legs` in the scenario's local frame (m, :func:`local`)."""
+    return np.array([local(lat, lon, alt, origin["lat"], origin["lon"], origin["alt"])
+                     for lat, lon, alt in file_geodetic_legs(path, suffix)])
 
 
 def leg_clearance(path: Path, scenario: dict) -> float:
@@ -84,58 +96,24 @@ def leg_clearance(path: Path, scenario: dict) -> float:
                for a, b in zip(legs[:-1], legs[1:], strict=True) for zone in scenario["nfz"])
 
 
-def column_at(lat, lon, z, origin):
-    """Local (x, y) of the geodetic vertical through (lat, lon) at local height ``z``."""
-    h = origin["alt"]
-    for _ in range(4):
-        p = enu(lat, lon, h, origin["lat"], origin["lon"], origin["alt"])
-        h -= p[2] - z
-    return p[:2]
-
-
-def _height_bands(legs: np.ndarray) -> dict[float, list]:
-    """The legs cut into pieces by 1 m height bands: {band height: [shapely 2D segments]}."""
-    bands: dict[float, list] = {}
-    for a, b in zip(legs[:-1], legs[1:], strict=True):
-        low, high = sorted((a[2], b[2]))
-        for z in range(round(low), round(high) + 1):
-            if b[2] == a[2]:
-                t0, t1 = 0.0, 1.0
-            else:
-                t0, t1 = sorted(((z - 0.5 - a[2]) / (b[2] - a[2]),
-                                 (z + 0.5 - a[2]) / (b[2] - a[2])))
-                t0, t1 = max(t0, 0.0), min(t1, 1.0)
-            if t0 <= t1:
-                p, q = a + t0 * (b - a), a + t1 * (b - a)
-                bands.setdefault(float(z), []).append(shapely.LineString([p[:2], q[:2]]))
-    return bands
-
-
-def _column(lat: float, lon: float, origin: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The geodetic vertical through (lat, lon) in local x, y: (at z = 0, per metre of z).
-    It is a straight line in ECEF, so in ENU too: two points give it exactly."""
-    ground, high = column_at(lat, lon, 0.0, origin), column_at(lat, lon, 100.0, origin)
-    return ground, (high - ground) / 100.0
+def column_at(lat, lon, origin):
+    """Local (x, y) of the geodetic vertical through (lat, lon): in the scenario frame
+    (:func:`local`) that vertical is the local vertical, the same x, y at every height."""
+    return local(lat, lon, origin["alt"], origin["lat"], origin["lon"], origin["alt"])[:2]
 
 
 def fence_gaps(doc: dict, legs: np.ndarray, origin: dict) -> list[float]:
     """Each written fence's least plan-view distance (m) from the polyline ``legs``
-    (local ENU; shapely, exact per segment): negative for a circle a leg enters, 0 for a
-    polygon a leg touches or crosses. The column is taken where the autopilot enforces
-    it, the geodetic vertical over its latitudes and longitudes, at the legs' heights in
-    1 m bands (40 km out the column leans 6 mm per metre of height)."""
-    bands = _height_bands(legs)
+    (local frame; shapely, exact per segment): negative for a circle a leg enters, 0 for a
+    polygon a leg touches or crosses. The column is where the autopilot enforces it, the
+    geodetic vertical over the fence's latitudes and longitudes."""
+    path = shapely.LineString(legs[:, :2])
     fence = doc.get("geoFence", {"circles": [], "polygons": []})
     gaps = []
     for circle in fence["circles"]:
-        ground, lean = _column(*circle["circle"]["center"], origin)
-        gap = min(float(shapely.distance(shapely.Point(ground + z * lean), pieces).min())
-                  for z, pieces in bands.items())
-        gaps.append(gap - circle["circle"]["radius"])
+        centre = shapely.Point(column_at(*circle["circle"]["center"], origin))
+        gaps.append(float(shapely.distance(centre, path)) - circle["circle"]["radius"])
     for polygon in fence["polygons"]:
-        columns = [_column(lat, lon, origin) for lat, lon in polygon["polygon"]]
-        ground = np.array([c[0] for c in columns])
-        lean = np.array([c[1] for c in columns])
-        gaps.append(min(float(shapely.distance(shapely.Polygon(ground + z * lean), pieces).min())
-                        for z, pieces in bands.items()))
+        ring = [column_at(lat, lon, origin) for lat, lon in polygon["polygon"]]
+        gaps.append(float(shapely.distance(shapely.Polygon(ring), path)))
     return gaps

@@ -135,12 +135,12 @@ def _fenced_zones(doc: dict, data: dict) -> set[int]:
     origin = data["origin"]
     found = set()
     for circle in doc["geoFence"]["circles"]:
-        at = column_at(*circle["circle"]["center"], 0.0, origin)
+        at = column_at(*circle["circle"]["center"], origin)
         found |= {i for i, z in enumerate(data["nfz"]) if z.get("shape") != "prism"
                   and z["radius"] == circle["circle"]["radius"]
                   and np.hypot(*(np.array(z["center"][:2]) - at)) < 0.5}
     for polygon in doc["geoFence"]["polygons"]:
-        ring = shapely.Polygon([column_at(lat, lon, 0.0, origin)
+        ring = shapely.Polygon([column_at(lat, lon, origin)
                                 for lat, lon in polygon["polygon"]])
         found |= {i for i, z in enumerate(data["nfz"]) if z.get("shape") == "prism"
                   and len(z["polygon"]) == len(polygon["polygon"])

@@ -12,11 +12,10 @@ from ..core.errors import UnsafeMissionError
 from ..flight.glitches import MAX_SPEED
 from ..flight.judge import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
 from ..flight.logs import SOURCES, read_flights
-from ..mission.formats import read_mission
 from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
 from ..world.scenario import load_scenario
-from .common import airspace_options, load_with_airspace, report_errors
+from .common import airspace_options, load_with_airspace, read_mission_with_home, report_errors
 
 
 @click.command("check-flight")
@@ -75,7 +74,7 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     home_alt = None
     notes: list[str] = []
     if mission_file is not None:
-        mission = read_mission(mission_file)
+        mission = read_mission_with_home(mission_file)
         planned = flown_route(mission, loaded_scenario)
         route = planned.points
         home_alt = mission.home.alt if mission.home is not None else None

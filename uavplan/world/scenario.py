@@ -1,7 +1,9 @@
 """Scenario files: the airspace a plan is made in.
 
-A scenario is JSON. Coordinates are metres in a local ENU frame (x east, y north,
-z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
+A scenario is JSON. Coordinates are metres in a local frame (x east, y north, z up
+the height above ``origin.alt``; :mod:`uavplan.world.geodesy`) whose (0, 0, 0) is ``origin``
+(WGS84 degrees, ``alt`` metres AMSL); the bounds reach at most :data:`MAX_RANGE` from
+it::
 
     {
       "name": "demo",
@@ -56,6 +58,11 @@ from .zones import Cylinders, Prisms, Spheres, Zones
 PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
 ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.planning.auto)
 
+# m: how far (plan view) the bounds may reach from the origin. uavplan's straight legs are
+# straight in its plan view (uavplan.world.geodesy), an autopilot's in its own horizontal
+# frame about home; the two part by about L^2 d / 8R^2 for a leg of L m d m out (< 3 mm
+# for 2 km legs at 200 km) and the plan view's scale drifts by d^2/2R^2 (5e-4 at 200 km).
+MAX_RANGE = 200_000.0
 ALTITUDE_RANGE = (-500.0, 10_000.0)  # m AMSL: origin.alt (Dead Sea shore to 10 km)
 # Largest planner settings accepted. They bound memory (the swarm evaluates
 # particles x samples path segments at once, ~1 KB each with the zone tests) and
@@ -203,6 +210,10 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
             v.fail("bounds", f"min[{axis}] = {lo:g} is greater than max[{axis}] = {hi:g}")
         if axis < 2 and lo == hi:
             v.fail("bounds", f"min[{axis}] equals max[{axis}]: the box has no area")
+    reach = float(np.hypot(*np.maximum(np.abs(bmin[:2]), np.abs(bmax[:2]))))  # farthest corner
+    if reach > MAX_RANGE:
+        v.fail("bounds", f"the box reaches {reach / 1000:,.1f} km from the origin, more than the"
+               f" {MAX_RANGE / 1000:g} km uavplan plans within: put the origin near the scene")
 
     clearance = v.number(data.get("clearance", 0.0), "clearance")
     if clearance < 0:
