@@ -78,7 +78,8 @@ def test_zones_that_cannot_reach_the_bounds_are_dropped(write_scene, tmp_path):
     data = json.loads(EXAMPLE.read_text())
     data["airspace"] = ["far.geojson"]
     s = load_scenario(write_scene(data))
-    assert "4 zone(s) read from 1 file(s), 4 active and not ignored, 3 kept" in s.airspace_note
+    assert ("3 zone(s) read from 1 file(s) (1 more outside the region skipped unread),"
+            " 3 active and not ignored, 3 kept") in s.airspace_note
 
 
 def _ed269(**volume_changes):
@@ -89,19 +90,22 @@ def _ed269(**volume_changes):
 
 @pytest.mark.parametrize(("content", "fragment"), [
     (_ed269(upperVerticalReference="WGS84"),
-     "zone CHE-IRC-002: geometry[0]: upperVerticalReference: unsupported reference 'WGS84'"),
+     "zone CHE-IRC-002: geometry[0]: upperVerticalReference: WGS84 heights are above the"
+     " ellipsoid"),
     (_ed269(uomDimensions="NM"), "zone CHE-IRC-002: geometry[0].uomDimensions: unsupported unit"),
     (_ed269(horizontalProjection={"type": "Ellipse"}),
      "zone CHE-IRC-002: geometry[0].horizontalProjection.type: unsupported projection"),
-    (_ed269(horizontalProjection={"type": "Circle", "center": [8.5, 47.4], "radius": 0}),
+    (_ed269(horizontalProjection={"type": "Circle", "center": [8.546, 47.398], "radius": 0}),
      "zone CHE-IRC-002: geometry[0].horizontalProjection.radius: must be > 0"),
     (_ed269(lowerLimit=500, upperLimit=100), "zone CHE-IRC-002: geometry[0]: upperLimit"),
     (_ed269(upperLimit="high"), "zone CHE-IRC-002: geometry[0]: upperLimit"),
     (_ed269(horizontalProjection={"type": "Polygon", "coordinates": [[[8.5456, 47.3977],
-                                                                      [8.5466, 47.3987],
-                                                                      [8.5466, 47.3977],
-                                                                      [8.5456, 47.3987]]]}),
-     "zone CHE-IRC-002: geometry[0].horizontalProjection.coordinates[0]: the polygon intersects"),
+                                                                      [8.5466, 47.3977]]]}),
+     "zone CHE-IRC-002: geometry[0].horizontalProjection.coordinates[0]: a polygon needs at"
+     " least 3 distinct vertices"),
+    (_ed269(lowerLimit="1e3"), "zone CHE-IRC-002: geometry[0]: lowerLimit: '1e3' is not a"
+     " number"),
+    (_ed269(floorLimit=3), "zone CHE-IRC-002: geometry[0].floorLimit: unknown key"),
     ({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {
         "identifier": "P1"}, "geometry": {"type": "Point", "coordinates": [8.5456, 47.3977]}}]},
      "zone P1: radius: a Point zone needs a radius"),
@@ -113,7 +117,13 @@ def _ed269(**volume_changes):
         "type": "Point", "coordinates": [8.5456, 47.3977]}}]},
      "zone Q: upperVerticalReference: missing"),
     ({"features": [{"identifier": "X", "geometry": {"type": "Polygon"}}]},
-     "neither a GeoJSON FeatureCollection nor ED-269 zones"),
+     "neither ED-269 (a UASZoneList, or features whose geometry is a list of volumes),"
+     " ED-318 nor a GeoJSON FeatureCollection"),
+    ({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {
+        "identifier": "V", "validUntil": "2027-01-01"}, "geometry": {
+        "type": "Point", "coordinates": [8.5456, 47.3977]}}]},
+     "zone V: validUntil: a field uavplan does not read, and it may change the zone's extent"
+     " or time"),
     ("[1, 2]", "expected a JSON object"),
 ])
 def test_bad_zone_files_exit_2_naming_file_zone_and_field(content, fragment, tmp_path):

@@ -1,54 +1,70 @@
-"""Zone files: EUROCAE ED-269 JSON and GeoJSON (RFC 7946) airspace -> scenario zones.
+"""Zone files: EUROCAE ED-269, ED-318 and GeoJSON (RFC 7946, incl. OpenAIP's limits)
+airspace -> scenario zones.
 
-Both formats are told apart by content, not by name: a GeoJSON ``FeatureCollection``
-(``"type": "FeatureCollection"``), or ED-269 — a ``features`` list of zones whose
-``geometry`` is a *list* of volumes.
+The format is told by content, never by name:
 
-* **ED-269.** Each zone has ``identifier``, ``name``, ``restriction``,
-  ``applicability`` and ``geometry``: volumes ``{uomDimensions: "M"|"FT", lowerLimit,
-  lowerVerticalReference: "AGL"|"AMSL", upperLimit, upperVerticalReference,
-  horizontalProjection}`` with the projection ``{"type": "Polygon", "coordinates":
-  [[[lon, lat], ...]]}`` or ``{"type": "Circle", "center": [lon, lat], "radius": r}``
-  (r in the volume's unit). Each volume becomes one zone.
-* **GeoJSON.** ``Polygon`` and ``MultiPolygon`` features (a prism per polygon) and
-  ``Point`` features with a ``radius`` property (m; a cylinder). The limits are the
-  same properties as ED-269's (``lowerLimit``, ``upperLimit``, their references,
-  ``uomDimensions``); without them a zone reaches from the ground to unlimited height.
-  ``identifier``, ``name``, ``restriction`` and ``applicability`` properties are read
-  as in ED-269 when present.
+* **ED-269** — an object with a ``UASZoneList`` (the Swiss CIS layout) or a ``features``
+  list of zones whose ``geometry`` is a *list* of volumes ``{uomDimensions: "M"|"FT",
+  lowerLimit, lowerVerticalReference: "AGL"|"AMSL", upperLimit, upperVerticalReference,
+  horizontalProjection}``; the projection ``{"type": "Polygon", "coordinates": [[[lon,
+  lat], ...], hole, ...]}`` or ``{"type": "Circle", "center": [lon, lat], "radius": r}``
+  (r in the volume's unit). Limits and radii may be numbers or numeric strings
+  (``"lowerLimit": "0"``); a ``null`` limit is open (ground, unlimited).
+* **ED-318** — a GeoJSON ``FeatureCollection`` whose geometries carry a ``layer``
+  (:mod:`uavplan.world.zonefile_ed318`): limits, ``type`` as the restriction, circles
+  as a ``Point`` with an ``extent``, ``GeometryCollection`` members as separate volumes,
+  ``limitedApplicability`` as ED-269's ``applicability``.
+* **GeoJSON** — any other ``FeatureCollection``: ``Polygon`` and ``MultiPolygon``
+  features (a prism per polygon) and ``Point`` features with a ``radius`` property (m;
+  a cylinder). Limits as ED-269's properties (``lowerLimit``, ``upperLimit``, their
+  references, ``uomDimensions``), or OpenAIP's ``lowerCeiling``/``upperCeiling``
+  objects (:mod:`uavplan.world.zonefile_openaip`); without limits a zone reaches from
+  the ground to unlimited height. ``identifier``, ``name``, ``restriction`` and
+  ``applicability`` properties are read as in ED-269 when present.
+
+Anything else, or a field uavplan does not read whose name says it could change a
+zone's extent or time (:func:`unread_field`), is a :class:`~uavplan.errors.ScenarioError`
+(exit 2) naming the file, the zone and the field: never a silent default.
 
 Positions: [lon, lat] (WGS84 degrees) -> local ENU metres about the scenario origin,
 by pymap3d at the origin's height. Heights: ``AMSL`` -> z = altitude - origin.alt;
 ``AGL`` -> z = height above the scenario's flat ground, z = 0 (the scenario has no
-terrain); ``FT`` -> x 0.3048 m. A missing lower limit is the ground (z = 0), a missing
-upper limit unlimited. Polygon holes are not cut out (the zone is the outer ring:
-conservative). A unit or reference we do not support (e.g. ``WGS84`` ellipsoid
-heights) or any malformed zone is :class:`~uavplan.errors.ScenarioError` (exit 2)
-naming the file, the zone's identifier and the field.
+terrain); ``FT`` -> x 0.3048 m. Ellipsoid (``WGS84``) heights are refused: uavplan has
+no geoid model to turn them into sea-level altitudes. Polygons become simple prisms by
+:mod:`uavplan.world.zonefile_geometry`: holes cut out, invalid rings repaired only
+outward (a warning), long rings simplified only outward.
+
+Region: given a :class:`Region` (the box where anything is judged, and how far from it
+a zone still matters), a zone wholly outside it is skipped before it is validated or
+built — a national dataset costs only its zones near the flight — and polygons are
+clipped to it (plus :data:`CLIP_MARGIN`). Skipped zones whose coordinates are partly
+unreadable are counted in the summary, not refused.
 
 Names: each zone is named for messages (:func:`uavplan.scenario.zone_label`): an ED-269
 zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feature by
 its ``id`` (else its ``identifier`` property) and its ``name`` property; either alone
-when only one is given, and no name without both. A zone of several volumes (polygons of
-a ``MultiPolygon``) names each, ``CHE-IRC-002 (Crane) volume 2 of 3``. Whitespace runs
-become one space and a name is cut to :data:`~uavplan.scenario.MAX_ZONE_NAME` characters.
+when only one is given, and no name without both. A zone of several volumes names each,
+``CHE-IRC-002 (Crane) volume 2 of 3``, and a polygon split into several prisms each
+``part 1 of 2``. Whitespace runs become one space and a name is cut to
+:data:`~uavplan.scenario.MAX_ZONE_NAME` characters.
 
 Filters: ``at`` (an aware :class:`datetime.datetime`) keeps only zones whose
-``applicability`` covers it — its dates (``permanent: "YES"``, or
-``startDateTime``..``endDateTime``) and its daily ``schedule``, as
-:mod:`uavplan.applicability` reads them — and zones without ``applicability`` are always
-active. ``ignore`` leaves out zones by ``restriction`` (e.g. ``REQ_AUTHORISATION``).
+applicability covers it (:mod:`uavplan.applicability`); zones without one are always
+active. ``ignore`` leaves out zones by restriction (e.g. ``REQ_AUTHORISATION``; ED-318's
+spelling ``REQ_AUTHORIZATION`` is the same restriction).
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 
 from .applicability import Period, read_applicability
 from .applicability import parse_time as parse_time  # re-exported: the CLI's --at
@@ -56,11 +72,35 @@ from .errors import ScenarioError
 from .fileio import read_input
 from .jsonfields import FieldReader, kind, shown
 from .scenario import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, Origin
+from .world import zonefile_ed318, zonefile_openaip
+from .world.zonefile_geometry import simple_pieces
 
 FOOT = 0.3048  # m
 UNITS = {"M": 1.0, "FT": FOOT}
 REFERENCES = ("AGL", "AMSL")
 MAX_ZONES = 100_000  # per file
+CLIP_MARGIN = 50.0  # m beyond a region's reach that clipped polygons keep
+_EARTH = 6_356_752.0  # m: the smallest radius of curvature, for rough degree boxes
+
+ED269_ZONE_FIELDS = {"identifier", "country", "name", "type", "restriction",
+                     "restrictionConditions", "region", "reason", "otherReasonInfo",
+                     "regulationExemption", "uSpaceClass", "message", "zoneAuthority",
+                     "applicability", "geometry", "extendedProperties", "title",
+                     "description"}
+ED269_VOLUME_FIELDS = ("uomDimensions", "lowerLimit", "lowerVerticalReference", "upperLimit",
+                       "upperVerticalReference", "horizontalProjection")
+GEOJSON_GEOMETRY_FIELDS = ("type", "coordinates", "bbox")
+GEOJSON_READ = {"identifier", "name", "restriction", "applicability", "lowerLimit",
+                "upperLimit", "lowerVerticalReference", "upperVerticalReference",
+                "uomDimensions", "radius", *zonefile_openaip.FIELDS}
+# words of a field name that say it may set a zone's extent or time
+_EXTENT_OR_TIME = {"limit", "limits", "ceiling", "floor", "alt", "altitude", "height",
+                   "elevation", "radius", "upper", "lower", "top", "bottom", "base",
+                   "vertical", "buffer", "extent", "layer", "geometry", "start", "end",
+                   "begin", "until", "time", "times", "date", "datetime", "valid",
+                   "validity", "active", "activation", "activity", "schedule", "hours",
+                   "period", "applicability", "effective", "expiry", "expires", "agl",
+                   "amsl", "msl", "fl"}
 
 
 @dataclass
@@ -81,123 +121,262 @@ class AirspaceZone:
         return any(period.covers(at) for period in self.windows)
 
 
-def read_airspace(path: str | Path, origin: Origin) -> list[AirspaceZone]:
-    """Every zone of an ED-269 or GeoJSON file, in the local frame of ``origin``."""
+@dataclass(frozen=True)
+class Region:
+    """Where zones matter: the local ENU box ``low``..``high`` (m, (3,); z may be
+    infinite) and ``reach`` (m) beyond it."""
+
+    low: np.ndarray
+    high: np.ndarray
+    reach: float
+
+    def clip(self) -> shapely.Polygon:
+        """The plan-view box (local m) polygons are clipped to."""
+        grow = self.reach + CLIP_MARGIN
+        return shapely.box(self.low[0] - grow, self.low[1] - grow,
+                           self.high[0] + grow, self.high[1] + grow)
+
+    def degrees(self, origin: Origin) -> tuple[float, float, float, float] | None:
+        """A (lon min, lat min, lon max, lat max) box holding the clip box, generously;
+        None where degrees cannot bound it (near a pole or the antimeridian)."""
+        from .geodesy import local2geodetic
+
+        x0, y0, x1, y1 = self.clip().bounds
+        t = np.linspace(0.0, 1.0, 33)
+        edge = np.concatenate([np.column_stack([x0 + (x1 - x0) * t, np.full_like(t, y)])
+                               for y in (y0, y1)]
+                              + [np.column_stack([np.full_like(t, x), y0 + (y1 - y0) * t])
+                                 for x in (x0, x1)])
+        geo = local2geodetic(np.column_stack([edge, np.zeros(len(edge))]), origin)
+        lat0, lat1 = geo[:, 0].min(), geo[:, 0].max()
+        lon0, lon1 = geo[:, 1].min(), geo[:, 1].max()
+        if lat1 > 85.0 or lat0 < -85.0 or lon1 - lon0 > 180.0:
+            return None
+        pad_lat = 0.01 * (lat1 - lat0) + 1e-4
+        pad_lon = 0.01 * (lon1 - lon0) + 1e-4
+        return lon0 - pad_lon, lat0 - pad_lat, lon1 + pad_lon, lat1 + pad_lat
+
+
+@dataclass
+class ZoneFile:
+    """What one zone file gave: its zones near the region, how many were skipped as
+    outside it (and how many of those had unreadable coordinates), and warnings."""
+
+    zones: list[AirspaceZone]
+    skipped: int = 0
+    skipped_faulty: int = 0
+    warnings: list[str] = field(default_factory=list)
+    format: str = ""
+
+
+def read_airspace(path: str | Path, origin: Origin,
+                  region: Region | None = None) -> list[AirspaceZone]:
+    """Every zone of a zone file (near ``region``, when given), in the frame of ``origin``."""
+    return read_zone_file(path, origin, region).zones
+
+
+def read_zone_file(path: str | Path, origin: Origin, region: Region | None = None) -> ZoneFile:
+    """A zone file's zones near ``region`` (all without one), skip counts and warnings."""
     path = Path(path)
-    reader = _Reader(str(path), origin)
+    reader = _Reader(str(path), origin, region)
     text = read_input(path, "zone file", ScenarioError)
     if not text.strip():
-        raise ScenarioError(f"{path}: file is empty, expected ED-269 or GeoJSON zones")
+        raise ScenarioError(f"{path}: file is empty, expected ED-269, ED-318 or GeoJSON zones")
     data = reader.decode(text)
     if not isinstance(data, dict):
         reader.fail("", f"expected a JSON object, got {kind(data)}")
-    features = data.get("features")
-    if not isinstance(features, list):
-        reader.fail("features", "expected a list of zones (ED-269) or features (GeoJSON)")
-    if len(features) > MAX_ZONES:
-        reader.fail("features", f"{len(features):,} zones, more than the largest accepted,"
-                    f" {MAX_ZONES:,}")
-    if data.get("type") == "FeatureCollection":
-        zones = [z for i, f in enumerate(features) for z in reader.geojson(f, i)]
-    elif all(isinstance(f, dict) and isinstance(f.get("geometry"), list) for f in features):
-        zones = [z for i, f in enumerate(features) for z in reader.ed269(f, i)]
+    if isinstance(data.get("UASZoneList"), list) and "features" not in data:
+        key, fmt = "UASZoneList", "ED-269"
     else:
-        reader.fail("", "neither a GeoJSON FeatureCollection nor ED-269 zones (a features list"
-                    " whose geometry is a list of volumes)")
+        key = "features"
+        features = data.get("features")
+        if not isinstance(features, list):
+            reader.fail("", "neither ED-269 (a UASZoneList, or features whose geometry is a"
+                        " list of volumes), ED-318 nor a GeoJSON FeatureCollection")
+        if data.get("type") == "FeatureCollection":
+            fmt = "ED-318" if zonefile_ed318.recognised(features) else "GeoJSON"
+        elif features and all(isinstance(f, dict) and isinstance(f.get("geometry"), list)
+                              for f in features):
+            fmt = "ED-269"
+        else:
+            reader.fail("", "neither ED-269 (a UASZoneList, or features whose geometry is"
+                        " a list of volumes), ED-318 nor a GeoJSON FeatureCollection")
+    features = data[key]
+    if len(features) > MAX_ZONES:
+        reader.fail(key, f"{len(features):,} zones, more than the largest accepted,"
+                    f" {MAX_ZONES:,}")
+    read = {"ED-269": reader.ed269, "ED-318": reader.ed318, "GeoJSON": reader.geojson}[fmt]
+    box = None if region is None else region.degrees(origin)
+    zones: list[AirspaceZone] = []
+    for i, feature in enumerate(features):
+        if box is not None:
+            rough, faulty = _rough_box(feature, fmt)
+            if rough is not None and not _overlaps(rough, box):
+                reader.skipped += 1
+                reader.skipped_faulty += faulty
+                continue
+        zones.extend(read(feature, i, f"{key}[{i}]"))
     for zone in zones:
         zone.source = str(path)
-    return zones
+    return ZoneFile(zones, reader.skipped, reader.skipped_faulty, reader.warnings, fmt)
+
+
+def unread_field(key: str) -> bool:
+    """Whether a field name uavplan does not read says it may change a zone's extent or
+    time (``upperCeiling``, ``activationTime``, ``valid_to``; not ``updated``)."""
+    words = re.findall(r"[A-Z]?[a-z]+|[A-Z]+(?![a-z])|\d+", key)
+    return any(w.lower() in _EXTENT_OR_TIME for w in words)
 
 
 class _Reader(FieldReader):
-    def __init__(self, source: str, origin: Origin):
+    def __init__(self, source: str, origin: Origin, region: Region | None):
         super().__init__(source, ScenarioError)
         self.origin = origin
+        self.clip = None if region is None else region.clip()
+        self.skipped = 0
+        self.skipped_faulty = 0
+        self.warnings: list[str] = []
 
     # --- formats ----------------------------------------------------------------------
 
-    def ed269(self, feature: dict, i: int) -> list[AirspaceZone]:
+    def ed269(self, feature: Any, i: int, at: str) -> list[AirspaceZone]:
+        feature = self.obj(feature, at)
         ident = self._identifier(feature, i)
         where = f"zone {ident}"
-        restriction = self._restriction(feature, where)
+        self.unread(feature, ED269_ZONE_FIELDS, where)
+        restriction = self._restriction(feature.get("restriction"), where)
         windows = read_applicability(self, feature.get("applicability"), where)
-        zones = []
-        for j, volume in enumerate(feature["geometry"]):
-            at = f"{where}: geometry[{j}]"
-            volume = self.obj(volume, at)
-            unit = self._unit(volume.get("uomDimensions"), f"{at}.uomDimensions")
-            floor, ceiling = self._limits(volume, at, unit)
-            projection = self.obj(self.key(volume, "horizontalProjection", at),
-                                  f"{at}.horizontalProjection")
+        volumes = self.key(feature, "geometry", where)
+        if not isinstance(volumes, list) or not volumes:
+            self.fail(f"{where}: geometry", "expected a list of volumes")
+        shapes = []
+        for j, volume in enumerate(volumes):
+            vat = f"{where}: geometry[{j}]"
+            volume = self.obj(volume, vat, allowed=ED269_VOLUME_FIELDS)
+            unit = self._unit(volume.get("uomDimensions"), f"{vat}.uomDimensions")
+            floor, ceiling = self._limits(volume, vat, unit)
+            pat = f"{vat}.horizontalProjection"
+            projection = self.obj(self.key(volume, "horizontalProjection", vat), pat)
             kind_ = projection.get("type")
-            pat = f"{at}.horizontalProjection"
             if kind_ == "Polygon":
-                rings = self.key(projection, "coordinates", pat)
-                entry = self._prism(rings, f"{pat}.coordinates", floor, ceiling)
+                self.obj(projection, pat, required=("coordinates",), allowed=("type",))
+                shapes.append((("polygon", projection["coordinates"], f"{pat}.coordinates"),
+                               floor, ceiling))
             elif kind_ == "Circle":
-                center = self.key(projection, "center", pat)
-                radius = self.number(self.key(projection, "radius", pat), f"{pat}.radius")
-                entry = self._cylinder(center, radius * unit, f"{pat}", floor, ceiling)
+                self.obj(projection, pat, required=("center", "radius"), allowed=("type",))
+                radius = self.numeric(projection["radius"], f"{pat}.radius") * unit
+                shapes.append((("circle", projection["center"], radius, pat, "center"),
+                               floor, ceiling))
             else:
                 self.fail(f"{pat}.type", f"unsupported projection {shown(str(kind_))!r}"
                           " (Polygon or Circle)")
-            zones.append(AirspaceZone(entry, ident, restriction, windows))
-        for j, zone in enumerate(zones):
-            zone.name = zone_name(feature.get("identifier"), feature.get("name"), j,
-                                  len(zones), "volume")
-        return zones
+        return self.zones(shapes, ident, feature.get("identifier"), feature.get("name"),
+                          restriction, windows, "volume", where)
 
-    def geojson(self, feature: Any, i: int) -> list[AirspaceZone]:
-        feature = self.obj(feature, f"features[{i}]")
+    def ed318(self, feature: Any, i: int, at: str) -> list[AirspaceZone]:
+        return zonefile_ed318.read_feature(self, feature, i, at)
+
+    def geojson(self, feature: Any, i: int, at: str) -> list[AirspaceZone]:
+        feature = self.obj(feature, at)
         props = feature.get("properties") or {}
         if not isinstance(props, dict):
-            self.fail(f"features[{i}].properties", f"expected an object, got {kind(props)}")
-        ident = self._identifier(props, i)
+            self.fail(f"{at}.properties", f"expected an object, got {kind(props)}")
+        ident = self._identifier(props, i, feature.get("id"))
         where = f"zone {ident}"
-        restriction = self._restriction(props, where)
+        self.unread(props, GEOJSON_READ, where)
+        restriction = self._restriction(props.get("restriction"), where)
         windows = read_applicability(self, props.get("applicability"), where)
-        unit = self._unit(props.get("uomDimensions"), f"{where}: uomDimensions")
-        floor, ceiling = self._limits(props, where, unit)
-        geometry = self.obj(self.key(feature, "geometry", where), f"{where}: geometry")
+        if zonefile_openaip.recognised(props):
+            floor, ceiling = zonefile_openaip.limits(self, props, where)
+        else:
+            unit = self._unit(props.get("uomDimensions"), f"{where}: uomDimensions")
+            floor, ceiling = self._limits(props, where, unit)
+        gat = f"{where}: geometry"
+        geometry = self.obj(self.key(feature, "geometry", where), gat,
+                            allowed=GEOJSON_GEOMETRY_FIELDS)
         kind_ = geometry.get("type")
-        at = f"{where}: geometry"
         if kind_ == "Polygon":
-            entries = [self._prism(self.key(geometry, "coordinates", at), f"{at}.coordinates",
-                                   floor, ceiling)]
+            shapes = [("polygon", self.key(geometry, "coordinates", gat), f"{gat}.coordinates")]
         elif kind_ == "MultiPolygon":
-            polygons = self.key(geometry, "coordinates", at)
+            polygons = self.key(geometry, "coordinates", gat)
             if not isinstance(polygons, list) or not polygons:
-                self.fail(f"{at}.coordinates", "expected a list of polygons")
-            entries = [self._prism(p, f"{at}.coordinates[{k}]", floor, ceiling)
-                       for k, p in enumerate(polygons)]
+                self.fail(f"{gat}.coordinates", "expected a list of polygons")
+            shapes = [("polygon", p, f"{gat}.coordinates[{k}]") for k, p in enumerate(polygons)]
         elif kind_ == "Point":
             if "radius" not in props:
                 self.fail(f"{where}: radius", "a Point zone needs a radius property (m)")
-            radius = self.number(props["radius"], f"{where}: radius")
-            entries = [self._cylinder(self.key(geometry, "coordinates", at), radius,
-                                      at, floor, ceiling, center_key="coordinates")]
+            radius = self.numeric(props["radius"], f"{where}: radius")
+            shapes = [("circle", self.key(geometry, "coordinates", gat), radius, gat,
+                       "coordinates")]
         else:
-            self.fail(f"{at}.type", f"unsupported geometry {shown(str(kind_))!r}"
+            self.fail(f"{gat}.type", f"unsupported geometry {shown(str(kind_))!r}"
                       " (Polygon, MultiPolygon, or Point with a radius)")
         primary = feature.get("id")
         if not _nameable(primary):
             primary = props.get("identifier")
         noun = "polygon" if kind_ == "MultiPolygon" else "volume"
-        return [AirspaceZone(e, ident, restriction, windows,
-                             name=zone_name(primary, props.get("name"), k, len(entries), noun))
-                for k, e in enumerate(entries)]
+        return self.zones([(s, floor, ceiling) for s in shapes], ident, primary,
+                          props.get("name"), restriction, windows, noun, where)
+
+    # --- zones from shapes --------------------------------------------------------------
+
+    def zones(self, shapes: list, ident: str, primary: Any, name: Any, restriction: str | None,
+              windows: list[Period] | None, noun: str, where: str) -> list[AirspaceZone]:
+        """The zones of one file zone: each of its shapes ((kind, ...), floor, ceiling)
+        as one cylinder or one or more prisms, named."""
+        out = []
+        for j, (shape, floor, ceiling) in enumerate(shapes):
+            if shape[0] == "circle":
+                _, center, radius, at, key = shape
+                entries = [self._cylinder(center, radius, at, floor, ceiling, key)]
+            else:
+                entries = self._prisms(shape[1], shape[2], floor, ceiling, where)
+            for k, entry in enumerate(entries):
+                part = f" part {k + 1} of {len(entries)}" if len(entries) > 1 else ""
+                zone_label_ = zone_name(primary, name, j, len(shapes), noun, part)
+                out.append(AirspaceZone(entry, ident, restriction, windows,
+                                        name=zone_label_))
+        return out
+
+    def unread(self, record: dict, read: set, where: str) -> None:
+        """Fail on a field of ``record`` outside ``read`` whose name says it could change
+        the zone's extent or time (and on such a key of its ``extendedProperties``)."""
+        extended = record.get("extendedProperties")
+        keys = [(k, k) for k in record if k not in read]
+        if isinstance(extended, dict):
+            keys += [(k, f"extendedProperties.{k}") for k in extended]
+        for key, at in keys:
+            if unread_field(str(key)):
+                self.fail(f"{where}: {shown(str(at))}", "a field uavplan does not read, and"
+                          " it may change the zone's extent or time: refusing rather than"
+                          " ignoring it")
+
+    def warn(self, text: str) -> None:
+        self.warnings.append(f"{self.source}: {text}")
 
     # --- fields -----------------------------------------------------------------------
 
-    def _identifier(self, record: dict, i: int) -> str:
-        ident = record.get("identifier", record.get("name", f"#{i}"))
+    def _identifier(self, record: dict, i: int, fallback: Any = None) -> str:
+        ident = record.get("identifier")
+        if ident is None:
+            ident = fallback if _nameable(fallback) else None
+        if ident is None:
+            name = record.get("name")
+            ident = name if isinstance(name, str) else f"#{i}"
         return shown(str(ident))
 
-    def _restriction(self, record: dict, where: str) -> str | None:
-        value = record.get("restriction")
+    def _restriction(self, value: Any, where: str) -> str | None:
         if value is not None and not isinstance(value, str):
             self.fail(f"{where}: restriction", f"expected a string, got {kind(value)}")
         return value
+
+    def numeric(self, value: Any, where: str) -> float:
+        """A JSON number, or a string holding a decimal number (``"120"``, ``"-1.5"``)."""
+        if isinstance(value, str):
+            if not re.fullmatch(r"\s*[+-]?(\d+(\.\d*)?|\.\d+)\s*", value):
+                self.fail(where, f"{shown(value)!r} is not a number")
+            return float(value)
+        return self.number(value, where, finite=True)
 
     def _unit(self, value: Any, where: str) -> float:
         if value is None:
@@ -208,28 +387,40 @@ class _Reader(FieldReader):
 
     def _limits(self, record: dict, where: str, unit: float) -> tuple[float, float]:
         out = []
-        for key, default in (("lower", 0.0), ("upper", math.inf)):
+        for key in ("lower", "upper"):
             value = record.get(f"{key}Limit")
-            if value is None:
-                out.append(default)
-                continue
-            height = self.number(value, f"{where}: {key}Limit") * unit
             ref = record.get(f"{key}VerticalReference")
+            if value is None:
+                out.append(None)
+                continue
+            height = self.numeric(value, f"{where}: {key}Limit") * unit
             if ref is None:
                 self.fail(f"{where}: {key}VerticalReference", "missing (AGL or AMSL)")
-            if ref not in REFERENCES:
-                self.fail(f"{where}: {key}VerticalReference", f"unsupported reference"
-                          f" {shown(str(ref))!r} (AGL or AMSL; ellipsoid heights are not"
-                          " supported)")
-            z = height - self.origin.alt if ref == "AMSL" else height
-            if abs(z) > MAX_COORDINATE:
-                self.fail(f"{where}: {key}Limit", f"{z:g} m is outside"
-                          f" [-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}] m")
-            out.append(z)
-        if not out[0] < out[1]:
-            self.fail(f"{where}: upperLimit", f"must be above the lower limit ({out[1]:g} m"
-                      f" <= {out[0]:g} m above the origin's ground)")
-        return out[0], out[1]
+            out.append(self.height(height, ref, f"{where}: {key}Limit",
+                                   f"{where}: {key}VerticalReference"))
+        return self.span(out[0], out[1], f"{where}: upperLimit")
+
+    def height(self, metres: float, ref: Any, at: str, ref_at: str) -> float:
+        """A limit of ``metres`` above ``ref`` (AGL or AMSL) as local z (m)."""
+        if ref == "WGS84":
+            self.fail(ref_at, "WGS84 heights are above the ellipsoid, not sea level, and"
+                      " uavplan has no geoid model to convert them (the geoid lies tens of"
+                      " metres from the ellipsoid): give AMSL or AGL limits")
+        if ref not in REFERENCES:
+            self.fail(ref_at, f"unsupported reference {shown(str(ref))!r} (AGL or AMSL)")
+        z = metres - self.origin.alt if ref == "AMSL" else metres
+        if abs(z) > MAX_COORDINATE:
+            self.fail(at, f"{z:g} m is outside [-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}] m")
+        return z
+
+    def span(self, floor: float | None, ceiling: float | None, at: str) -> tuple[float, float]:
+        """(floor, ceiling) local z, m; None is the ground and unlimited."""
+        floor = 0.0 if floor is None else floor
+        ceiling = math.inf if ceiling is None else ceiling
+        if not floor < ceiling:
+            self.fail(at, f"must be above the lower limit ({ceiling:g} m <= {floor:g} m"
+                      " above the origin's ground)")
+        return floor, ceiling
 
     def _lon_lat(self, value: Any, where: str) -> tuple[float, float]:
         pair = self.numbers(value[:2] if isinstance(value, list) else value, where, 2,
@@ -239,37 +430,68 @@ class _Reader(FieldReader):
             self.fail(where, f"[{lon:g}, {lat:g}] is not a [longitude, latitude] in degrees")
         return lon, lat
 
-    def _local(self, lon_lat: list[tuple[float, float]], where: str) -> np.ndarray:
+    def _ring(self, ring: Any, where: str) -> np.ndarray:
+        """A ring's [lon, lat] positions (n, 2) degrees, checked at numpy speed; a fault
+        names the first bad position."""
+        try:
+            points = np.array([p[:2] for p in ring], dtype=float) if isinstance(
+                ring, list) and all(isinstance(p, list) and len(p) >= 2 for p in ring) else None
+        except (TypeError, ValueError):
+            points = None
+        if points is not None and points.ndim == 2 and len(points) and not np.any(
+                np.isnan(points)):
+            lon, lat = points[:, 0], points[:, 1]
+            if np.all(np.abs(lon) <= 180.0) and np.all(np.abs(lat) <= 90.0):
+                return points
+        if not isinstance(ring, list):
+            self.fail(where, f"expected a ring of [lon, lat] positions, got {kind(ring)}")
+        for k, p in enumerate(ring):
+            self._lon_lat(p, f"{where}[{k}]")
+        self.fail(where, "expected a ring of [lon, lat] positions")
+
+    def _local(self, lon_lat: np.ndarray, where: str) -> np.ndarray:
         from .geodesy import geodetic2local
 
-        coords = np.array([[lat, lon, self.origin.alt] for lon, lat in lon_lat])
+        coords = np.column_stack([lon_lat[:, 1], lon_lat[:, 0],
+                                  np.full(len(lon_lat), self.origin.alt)])
         xy = geodetic2local(coords, self.origin)[:, :2]
-        far = np.flatnonzero(np.abs(xy).max(axis=1) > MAX_COORDINATE)
-        if len(far):
+        if np.any(np.abs(xy).max(axis=1) > MAX_COORDINATE):
             self.fail(where, f"a position is more than {MAX_COORDINATE:g} m from the origin")
         return xy
 
-    def _prism(self, rings: Any, where: str, floor: float, ceiling: float) -> dict:
+    def _prisms(self, rings: Any, where: str, floor: float, ceiling: float,
+                zone: str) -> list[dict]:
         if not isinstance(rings, list) or not rings or not isinstance(rings[0], list):
             self.fail(where, "expected [[[lon, lat], ...]] (an outer ring first)")
-        ring = rings[0]
-        lon_lat = [self._lon_lat(p, f"{where}[0][{k}]") for k, p in enumerate(ring)]
-        if len(lon_lat) < 3:
-            self.fail(f"{where}[0]", f"a polygon needs at least 3 vertices (got {len(lon_lat)})")
-        from .scenario import polygon
-
-        xy = polygon(self, self._local(lon_lat, where).tolist(), f"{where}[0]")
-        entry: dict = {"shape": "prism", "polygon": xy.tolist(), "floor": floor}
-        if math.isfinite(ceiling):
-            entry["ceiling"] = ceiling
-        return entry
+        lon_lat = [self._ring(r, f"{where}[{k}]") for k, r in enumerate(rings)]
+        for k, ring in enumerate(lon_lat):
+            distinct = len(np.unique(ring, axis=0))
+            if distinct < 3:
+                self.fail(f"{where}[{k}]", "a polygon needs at least 3 distinct vertices"
+                          f" (got {distinct})")
+        local = self._local(np.concatenate(lon_lat), where)
+        cuts = np.cumsum([len(r) for r in lon_lat])[:-1]
+        shell, *holes = np.split(local, cuts)
+        pieces, warnings, growth = simple_pieces(shell, holes, self.clip)
+        for text in warnings:
+            self.warn(f"{zone}: {where}: {text}")
+        if growth:
+            self.warn(f"{zone}: {where}: more than the vertices a prism takes: simplified"
+                      f" outward, by at most {growth:.2f} m")
+        entries = []
+        for xy in pieces:
+            entry: dict = {"shape": "prism", "polygon": xy.tolist(), "floor": floor}
+            if math.isfinite(ceiling):
+                entry["ceiling"] = ceiling
+            entries.append(entry)
+        return entries
 
     def _cylinder(self, center: Any, radius: float, where: str, floor: float, ceiling: float,
                   center_key: str = "center") -> dict:
         lon, lat = self._lon_lat(center, f"{where}.{center_key}")
         if not 0.0 < radius <= MAX_LENGTH:
             self.fail(f"{where}.radius", f"must be > 0 and <= {MAX_LENGTH:g} m (got {radius:g} m)")
-        xy = self._local([(lon, lat)], where)[0]
+        xy = self._local(np.array([[lon, lat]]), where)[0]
         entry: dict = {"shape": "cylinder", "center": xy.tolist(), "radius": radius,
                        "floor": floor}
         if math.isfinite(ceiling):
@@ -278,18 +500,19 @@ class _Reader(FieldReader):
 
 
 def zone_name(identifier: Any, name: Any, part: int = 0, parts: int = 1,
-              noun: str = "volume") -> str | None:
+              noun: str = "volume", extra: str = "") -> str | None:
     """A file zone's name for messages: ``identifier (name)``, either alone, or None;
-    ``... volume 2 of 3`` for ``part`` 1 of a zone of ``parts`` volumes. Strings (and a
-    GeoJSON id's integers) count; whitespace runs become one space, unprintable
-    characters are escaped and the result fits :data:`~uavplan.scenario.MAX_ZONE_NAME`."""
+    ``... volume 2 of 3`` for ``part`` 1 of a zone of ``parts`` volumes, then ``extra``.
+    Strings (and a GeoJSON id's integers) count; whitespace runs become one space,
+    unprintable characters are escaped and the result fits
+    :data:`~uavplan.scenario.MAX_ZONE_NAME`."""
     words = [_clean(x) for x in (identifier, name) if _nameable(x)]
     words = [w for w in words if w]
     if len(words) == 2 and words[0] == words[1]:
         words = words[:1]
     if not words:
         return None
-    suffix = f" {noun} {part + 1} of {parts}" if parts > 1 else ""
+    suffix = (f" {noun} {part + 1} of {parts}" if parts > 1 else "") + extra
     text = words[0] if len(words) == 1 else f"{words[0]} ({words[1]})"
     room = MAX_ZONE_NAME - len(suffix)
     if len(text) > room:
@@ -306,10 +529,16 @@ def _clean(value: Any) -> str:
     return text if text.isprintable() else repr(text)[1:-1]
 
 
+def _restriction_key(value: str | None) -> str | None:
+    """ED-318 spells ED-269's ``REQ_AUTHORISATION`` ``REQ_AUTHORIZATION``: one key for both."""
+    return None if value is None else value.upper().replace("AUTHORIZATION", "AUTHORISATION")
+
+
 def select(zones: list[AirspaceZone], at: datetime | None = None,
            ignore: tuple[str, ...] = ()) -> list[AirspaceZone]:
     """The zones active ``at`` whose restriction is not in ``ignore``."""
-    return [z for z in zones if z.active(at) and z.restriction not in set(ignore)]
+    left_out = {_restriction_key(r) for r in ignore}
+    return [z for z in zones if z.active(at) and _restriction_key(z.restriction) not in left_out]
 
 
 def reaching(entries: list[dict], bounds_min: np.ndarray, bounds_max: np.ndarray,
@@ -331,3 +560,74 @@ def reaching(entries: list[dict], bounds_min: np.ndarray, bounds_max: np.ndarray
         gap = np.maximum(low_b - hi, 0.0) + np.maximum(lo - high_b, 0.0)
         out.append(bool(np.sqrt((gap * gap).sum()) <= reach))
     return out
+
+
+# --- rough boxes: a zone's [lon, lat] extent before it is read ------------------------
+
+def _rough_box(feature: Any, fmt: str) -> tuple[np.ndarray | None, bool]:
+    """(lon min, lat min, lon max, lat max) of what can be read of a zone's positions
+    (circles grown by their radius), or None when none can; and whether some could not."""
+    items: list[tuple[Any, Any]] = []  # (positions, radius m or None)
+    try:
+        if fmt == "ED-269":
+            for volume in feature["geometry"]:
+                projection = volume["horizontalProjection"]
+                if projection.get("type") == "Circle":
+                    items.append(([projection["center"]], _radius(projection.get("radius"))))
+                else:
+                    items.extend((ring, None) for ring in projection["coordinates"])
+        else:
+            radius = (feature.get("properties") or {}).get("radius")
+            stack = [feature["geometry"]]
+            while stack:
+                geometry = stack.pop()
+                if geometry.get("type") == "GeometryCollection":
+                    stack.extend(geometry["geometries"])
+                    continue
+                coords = geometry["coordinates"]
+                extent = geometry.get("extent")
+                r = extent.get("radius") if isinstance(extent, dict) else radius
+                kind_ = geometry.get("type")
+                if kind_ == "Point":
+                    items.append(([coords], _radius(r)))
+                elif kind_ == "Polygon":
+                    items.extend((ring, None) for ring in coords)
+                elif kind_ == "MultiPolygon":
+                    items.extend((ring, None) for polygon in coords for ring in polygon)
+                else:
+                    items.append((coords, None))
+    except (KeyError, TypeError, AttributeError, IndexError):
+        return None, True
+    boxes, faulty = [], False
+    for positions, radius in items:
+        try:
+            p = np.array([q[:2] for q in positions], dtype=float).reshape(-1, 2)
+        except (TypeError, ValueError, IndexError):
+            faulty = True
+            continue
+        p = p[np.all(np.isfinite(p), axis=1)]
+        if not len(p):
+            faulty = True
+            continue
+        grow_lat = 0.0 if radius is None else math.degrees(radius / _EARTH)
+        cos = max(math.cos(math.radians(min(float(np.abs(p[:, 1]).max()), 89.0))), 1e-3)
+        grow_lon = grow_lat / cos
+        boxes.append([p[:, 0].min() - grow_lon, p[:, 1].min() - grow_lat,
+                      p[:, 0].max() + grow_lon, p[:, 1].max() + grow_lat])
+    if not boxes:
+        return None, True
+    b = np.array(boxes)
+    return np.array([b[:, 0].min(), b[:, 1].min(), b[:, 2].max(), b[:, 3].max()]), faulty
+
+
+def _radius(value: Any) -> float:
+    """A radius for a rough box: its number (m or ft: taken as m, never too small)."""
+    try:
+        radius = float(value)
+    except (TypeError, ValueError):
+        return math.inf
+    return radius if math.isfinite(radius) and radius >= 0 else math.inf
+
+
+def _overlaps(a: np.ndarray, b: tuple[float, float, float, float]) -> bool:
+    return bool(a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3])

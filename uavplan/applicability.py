@@ -34,6 +34,8 @@ from .jsonfields import FieldReader, kind, shown
 
 DAYS = ("MON", "TUE", "WED", "THU", "FRI", "SAT", "SUN")  # datetime.weekday() order
 DAY = 86_400  # s
+PERIOD_FIELDS = ("permanent", "startDateTime", "endDateTime", "schedule", "dailyPeriod")
+DAILY_FIELDS = ("day", "startTime", "endTime", "startEvent", "endEvent")
 _TIME = re.compile(r"(\d{2}):(\d{2})(?::(\d{2})(\.\d+)?)?(Z|[+-]\d{2}:?\d{2})?", re.I)
 
 
@@ -82,22 +84,27 @@ class Period:
         return self.schedule is None or any(p.covers(at) for p in self.schedule)
 
 
-def read_applicability(reader: FieldReader, value: Any, where: str) -> list[Period] | None:
-    """A zone's ``applicability`` (an entry or a list of them) as periods; None (always
-    active) when it is missing or empty. ``where`` names the zone in messages."""
+def read_applicability(reader: FieldReader, value: Any, where: str,
+                       key: str = "applicability") -> list[Period] | None:
+    """A zone's ``applicability`` (an entry or a list of them; ED-318's
+    ``limitedApplicability``, named by ``key``) as periods; None (always active) when it
+    is missing or empty. ``where`` names the zone in messages."""
     if value is None:
         return None
     if isinstance(value, dict):
         value = [value]
     if not isinstance(value, list):
-        reader.fail(f"{where}: applicability", f"expected a list, got {kind(value)}")
+        reader.fail(f"{where}: {key}", f"expected a list, got {kind(value)}")
     periods = []
     for k, entry in enumerate(value):
-        at = f"{where}: applicability[{k}]"
-        entry = reader.obj(entry, at)
+        at = f"{where}: {key}[{k}]"
+        entry = reader.obj(entry, at, allowed=PERIOD_FIELDS)
+        if "schedule" in entry and "dailyPeriod" in entry:
+            reader.fail(f"{at}.dailyPeriod", "both schedule and dailyPeriod: give one")
+        name = "schedule" if "schedule" in entry else "dailyPeriod"
         schedule = None
-        if entry.get("schedule") is not None:
-            schedule = _schedule(reader, entry["schedule"], f"{at}.schedule")
+        if entry.get(name) is not None:
+            schedule = _schedule(reader, entry[name], f"{at}.{name}")
         if str(entry.get("permanent", "")).upper() == "YES":
             periods.append(Period(None, None, schedule))
             continue
@@ -112,18 +119,24 @@ def read_applicability(reader: FieldReader, value: Any, where: str) -> list[Peri
     return periods or None
 
 
-def _schedule(reader: FieldReader, value: Any, where: str) -> tuple[DailyPeriod, ...]:
+def _schedule(reader: FieldReader, value: Any, where: str) -> tuple[DailyPeriod, ...] | None:
+    """Daily periods; None (all day) when every period is blank (no day, no times: the
+    Swiss CIS sample's ``dailyPeriod``)."""
     if not isinstance(value, list) or not value:
         got = "an empty list" if value == [] else kind(value)
         reader.fail(where, f"expected a list of daily periods (day, startTime, endTime),"
                     f" got {got}")
-    return tuple(_daily(reader, reader.obj(p, f"{where}[{j}]"), f"{where}[{j}]")
-                 for j, p in enumerate(value))
+    periods = [(reader.obj(p, f"{where}[{j}]", allowed=DAILY_FIELDS), f"{where}[{j}]")
+               for j, p in enumerate(value)]
+    if all(p.get("day") in (None, []) and all(p.get(k) is None for k in DAILY_FIELDS[1:])
+           for p, _ in periods):
+        return None
+    return tuple(_daily(reader, p, at) for p, at in periods)
 
 
 def _daily(reader: FieldReader, period: dict, where: str) -> DailyPeriod:
     for event in ("startEvent", "endEvent"):
-        if event in period:
+        if period.get(event) is not None:
             reader.fail(f"{where}.{event}", "sunrise/sunset events are not supported"
                         " (give startTime and endTime)")
     days = reader.key(period, "day", where)

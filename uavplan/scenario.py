@@ -169,23 +169,31 @@ _REQUIRED = ("origin", "bounds", "start", "goal")
 
 
 def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
-                  ignore: tuple[str, ...] = ()) -> Scenario:
+                  ignore: tuple[str, ...] = (), margin: float = 0.0,
+                  around: np.ndarray | None = None) -> Scenario:
     """Read and validate a scenario JSON file.
 
-    ``airspace`` adds zone files (ED-269 or GeoJSON, :mod:`uavplan.airspace`) to those
-    the scenario's ``airspace`` list names (relative to the scenario file); ``at`` (an
-    aware datetime) and ``ignore`` (restrictions) filter their zones.
+    ``airspace`` adds zone files (ED-269, ED-318 or GeoJSON, :mod:`uavplan.airspace`) to
+    those the scenario's ``airspace`` list names (relative to the scenario file); ``at``
+    (an aware datetime) and ``ignore`` (restrictions) filter their zones. A file zone is
+    kept when it can come within the clearance + ``margin`` (m: the track margin the
+    judged legs must also keep) + 1 m of the bounds (down to the ground), or, given
+    ``around`` ((n, 2) latitude, longitude degrees: a mission's or a track's positions,
+    judged wherever they are), of the box holding the bounds and those positions, at
+    any height.
     """
     path = Path(path)
     text = read_input(path, "scenario", ScenarioError)
     if not text.strip():
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
     return parse_scenario(_Validator(str(path)).decode(text), source=str(path),
-                          airspace=airspace, at=at, ignore=ignore)
+                          airspace=airspace, at=at, ignore=ignore, margin=margin,
+                          around=around)
 
 
 def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
-                   at: Any = None, ignore: tuple[str, ...] = ()) -> Scenario:
+                   at: Any = None, ignore: tuple[str, ...] = (), margin: float = 0.0,
+                   around: np.ndarray | None = None) -> Scenario:
     """Validate a decoded scenario dict; see the module docstring for the format."""
     v = _Validator(source)
     if not isinstance(data, dict):
@@ -231,7 +239,7 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
         base = Path(source).parent
         paths = [base / f for f in files] + [Path(f) for f in airspace]
         nfz, note = _with_airspace(nfz, paths, Origin(lat, lon, alt), bmin, bmax,
-                                   clearance, at, tuple(ignore))
+                                   clearance + margin, at, tuple(ignore), around)
     zones = parse_zones(v, nfz, "nfz")
     names = zone_names(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
@@ -279,20 +287,46 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
 
 
 def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, clearance,
-                   at, ignore) -> tuple[list, str]:
+                   at, ignore, around) -> tuple[list, str]:
     """``nfz`` plus the zone files' zones (with their names) that are active, not ignored
-    and can reach the bounds (or the ground below them) within the clearance + 1 m; and a
-    summary line."""
-    from .airspace import reaching, read_airspace, select
+    and can come within ``clearance`` (m; with any track margin) + 1 m of the region
+    (:func:`load_scenario`); and the summary lines (with the files' warnings)."""
+    from .airspace import Region, reaching, read_zone_file, select
 
-    read = [z for path in paths for z in read_airspace(path, origin)]
+    low, high = np.array(bmin, float), np.array(bmax, float)
+    low[2] = min(low[2], 0.0)  # the climb and landing columns
+    if around is not None and len(around):
+        from .geodesy import geodetic2local
+
+        geo = np.asarray(around, float).reshape(-1, 2)
+        geo = geo[np.all(np.isfinite(geo), axis=1) & (np.abs(geo[:, 0]) <= 90.0)
+                  & (np.abs(geo[:, 1]) <= 180.0)]
+    if around is not None and len(geo):
+        local = geodetic2local(np.column_stack([geo, np.full(len(geo), origin.alt)]), origin)
+        low[:2] = np.minimum(low[:2], local[:, :2].min(axis=0))
+        high[:2] = np.maximum(high[:2], local[:, :2].max(axis=0))
+        low[2], high[2] = -np.inf, np.inf
+        low[:2] = np.maximum(low[:2], -MAX_COORDINATE)
+        high[:2] = np.minimum(high[:2], MAX_COORDINATE)
+    reach = clearance + 1.0
+    region = Region(low, high, reach)
+    files = [read_zone_file(path, origin, region) for path in paths]
+    read = [z for f in files for z in f.zones]
     active = select(read, at, ignore)
     entries = [z.entry if z.name is None else {**z.entry, "name": z.name} for z in active]
-    near = reaching(entries, bmin, bmax, clearance + 1.0)
+    near = reaching(entries, low, high, reach)
     kept = [e for e, ok in zip(entries, near, strict=True) if ok]
-    note = (f"airspace: {len(read)} zone(s) read from {len(paths)} file(s), {len(active)}"
-            f" active and not ignored, {len(kept)} kept (the others cannot reach the bounds)")
-    return list(nfz) + kept, note
+    skipped = sum(f.skipped for f in files)
+    faulty = sum(f.skipped_faulty for f in files)
+    outside = ""
+    if skipped:
+        outside = f" ({skipped:,} more outside the region skipped unread"
+        outside += f", {faulty:,} of them with unreadable positions)" if faulty else ")"
+    note = (f"airspace: {len(read)} zone(s) read from {len(paths)} file(s){outside},"
+            f" {len(active)} active and not ignored, {len(kept)} kept (the others cannot"
+            " reach the bounds)")
+    lines = [note] + [f"warning: {w}" for f in files for w in f.warnings]
+    return list(nfz) + kept, "\n".join(lines)
 
 
 _SHAPE_KEYS = {

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+import numpy as np
 
 from ..errors import UnsafeMissionError
 from ..mission.formats import read_mission
@@ -42,7 +43,8 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
     loaded = read_mission(mission)
     margin = track_margin(loaded.firmware, track_margin_m)
     zones = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet=False,
-                               loader=load_scenario)
+                               loader=load_scenario, margin=margin,
+                               around=mission_positions(loaded))
     report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
     for note in report.notes:
@@ -54,6 +56,15 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
         raise UnsafeMissionError(
             f"{mission}: {len(problems)} unsafe or unverifiable leg(s); first: {problems[0]}"
         )
+
+
+def mission_positions(mission) -> np.ndarray:
+    """(n, 2) latitude, longitude degrees of the mission's home and positional items (an
+    item at 0, 0 is a command without a position)."""
+    items = [(i.x / 1e7, i.y / 1e7) for i in mission.items if i.x or i.y]
+    if mission.home is not None:
+        items.append((mission.home.lat, mission.home.lon))
+    return np.array(items, float).reshape(-1, 2)
 
 
 def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0.0) -> str:

@@ -60,9 +60,10 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
       uavplan check-flight tests/flightlogs/clean.tlog missions/irchel-park.json \\
           --airspace missions/airspace/irchel-ed269.json --at 2026-07-01T10:00Z
     """
-    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
-                                         quiet, loader=load_scenario)
     track = read_track(log)
+    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
+                                         quiet, loader=load_scenario,
+                                         around=np.column_stack([track.lat, track.lon]))
     route = None
     home_alt = None
     notes: list[str] = []

@@ -85,9 +85,13 @@ def airspace_options(command):
 
 
 def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
-                       loader: Callable[..., Any] | None = None):
+                       loader: Callable[..., Any] | None = None, margin: float = 0.0,
+                       around: Any = None):
     """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
-    :func:`uavplan.scenario.load_scenario`); prints their summary."""
+    :func:`uavplan.scenario.load_scenario`); prints their summary. A file zone is kept
+    when it can come within the clearance + ``margin`` (m, the track margin the judged
+    legs keep) of the bounds or of ``around`` ((n, 2) latitude, longitude degrees: the
+    positions judged)."""
     if loader is None:
         from ..scenario import load_scenario as loader
 
@@ -96,7 +100,8 @@ def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, qu
         from ..airspace import parse_time
 
         at = parse_time(at_time)
-    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction))
+    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction),
+                    margin=margin, around=around)
     if loaded.airspace_note and not quiet:
         click.echo(loaded.airspace_note, err=True)
     return loaded

@@ -124,10 +124,12 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
     if plot is not None and plot.suffix.lower() != ".png":
         raise InputError(f"{plot}: --plot writes PNG: name the file .png")
-    loaded = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet)
     margin = 0.0
     if suffix not in (None, ".json"):
         margin = track_margin(firmware, track_margin_m)
+    loaded = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet,
+                                margin=margin)
+    if margin:
         loaded = with_track_margin(loaded, margin)
     # fail on an unwritable output or a missing extra before spending time planning
     for target in (output, plot):
