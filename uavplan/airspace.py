@@ -474,9 +474,9 @@ class _Reader(FieldReader):
         shell, *holes = np.split(local, cuts)
         pieces, warnings, growth = simple_pieces(shell, holes, self.clip)
         for text in warnings:
-            self.warn(f"{zone}: {where}: {text}")
+            self.warn(f"{where}: {text}")
         if growth:
-            self.warn(f"{zone}: {where}: more than the vertices a prism takes: simplified"
+            self.warn(f"{where}: more than the vertices a prism takes: simplified"
                       f" outward, by at most {growth:.2f} m")
         entries = []
         for xy in pieces:

@@ -21,6 +21,8 @@ from ..scenario import Scenario
 
 _BLOCK = 256  # chords judged per matrix product
 _BOUNDS_SLACK = 1e-6  # m, the planner's own feasibility slack
+_STRIDE = 8  # the tolerance test first meets every _STRIDE-th sample
+_SLACK = 1e-6  # m: a sample that far beyond the tolerance settles the test
 
 
 def reduce_path(path: np.ndarray, scenario: Scenario, tolerance: float, margin: float) -> list[int]:
@@ -44,7 +46,7 @@ def _farthest_reach(
     best = None
     for first in range(i + 1, len(path), _BLOCK):
         ends = np.arange(first, min(first + _BLOCK, len(path)))
-        close = _max_deviation(path, i, ends) <= tolerance
+        close = _within(path, i, ends, tolerance)
         ok = close & _inside(path[ends], scenario)
         ok[ok] = _clear(path[i], path[ends[ok]], scenario, margin)
         if ok.any():
@@ -60,18 +62,52 @@ def _farthest_reach(
 
 
 def _max_deviation(path: np.ndarray, i: int, ends: np.ndarray) -> np.ndarray:
-    """Largest distance (m) of samples strictly between ``i`` and each end to its chord."""
+    """Largest distance (m) of samples strictly between ``i`` and each end to its chord.
+
+    ``ends`` ascend: every sample before ``ends[0]`` lies between ``i`` and each end,
+    so only the columns after it need the between mask. Computed in
+    place, the same operations in the same order as the textbook projection."""
     inner = path[i + 1 : ends[-1]] - path[i]  # (K, 3) samples i+1 .. last end - 1
     if len(inner) == 0:
         return np.zeros(len(ends))
     chords = path[ends] - path[i]  # (B, 3)
     along = chords @ inner.T  # (B, K)
     chord2 = np.maximum((chords**2).sum(axis=1), 1e-300)[:, None]
+    t = along / chord2
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, 1.0, out=t)
+    off2 = 2.0 * t
+    off2 *= along
+    np.subtract((inner**2).sum(axis=1)[None, :], off2, out=off2)
+    t *= t
+    t *= chord2
+    off2 += t
+    shared = ends[0] - i - 1  # columns every chord spans
+    tail = off2[:, shared:]
+    tail[np.arange(i + 1 + shared, ends[-1])[None, :] >= ends[:, None]] = 0.0
+    return np.sqrt(np.maximum(off2.max(axis=1), 0.0))
+
+
+def _within(path: np.ndarray, i: int, ends: np.ndarray, tolerance: float) -> np.ndarray:
+    """``_max_deviation(path, i, ends) <= tolerance``, sooner: an end whose chord is
+    farther than the tolerance (plus :data:`_SLACK`) from one of every
+    :data:`_STRIDE`-th sample fails at once; only the others are measured in full."""
+    count = ends[-1] - i - 1
+    if count <= 4 * _STRIDE:
+        return _max_deviation(path, i, ends) <= tolerance
+    picks = np.arange(i + 1, ends[-1], _STRIDE)
+    inner = path[picks] - path[i]
+    chords = path[ends] - path[i]
+    along = chords @ inner.T
+    chord2 = np.maximum((chords**2).sum(axis=1), 1e-300)[:, None]
     t = np.clip(along / chord2, 0.0, 1.0)
     off2 = (inner**2).sum(axis=1)[None, :] - 2.0 * t * along + t * t * chord2
-    between = np.arange(i + 1, ends[-1])[None, :] < ends[:, None]
-    off2 = np.where(between, off2, 0.0)
-    return np.sqrt(np.maximum(off2.max(axis=1), 0.0))
+    off2[picks[None, :] >= ends[:, None]] = 0.0
+    maybe = np.sqrt(np.maximum(off2.max(axis=1), 0.0)) <= tolerance + _SLACK
+    out = np.zeros(len(ends), dtype=bool)
+    if maybe.any():
+        out[maybe] = _max_deviation(path, i, ends[maybe]) <= tolerance
+    return out
 
 
 def _clear(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float) -> np.ndarray:
