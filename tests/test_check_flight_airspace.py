@@ -146,7 +146,7 @@ def test_a_bad_zone_file_is_exit_2_with_one_line(tmp_path):
     bad["features"][0]["geometry"][0]["upperVerticalReference"] = "WGS84"
     zones.write_text(json.dumps(bad))
     _one_error_line(run(log, scenario, "--airspace", zones), str(zones),
-                    "zone T-MAST: geometry[0]: upperVerticalReference: unsupported reference")
+                    "zone T-MAST: geometry[0]: upperVerticalReference: WGS84 heights are above")
     _one_error_line(run(log, scenario, "--airspace", tmp_path / "missing.json"),
                     "missing.json")
 

@@ -32,7 +32,7 @@ by pymap3d at the origin's height. Heights: ``AMSL`` -> z = altitude - origin.al
 terrain); ``FT`` -> x 0.3048 m. Ellipsoid (``WGS84``) heights are refused: uavplan has
 no geoid model to turn them into sea-level altitudes. Polygons become simple prisms by
 :mod:`uavplan.world.zonefile_geometry`: holes cut out, invalid rings repaired only
-outward (a warning), long rings simplified only outward.
+outward (a warning), long rings cut into pieces.
 
 Region: given a :class:`Region` (the box where anything is judged, and how far from it
 a zone still matters), a zone wholly outside it is skipped before it is validated or
@@ -472,12 +472,9 @@ class _Reader(FieldReader):
         local = self._local(np.concatenate(lon_lat), where)
         cuts = np.cumsum([len(r) for r in lon_lat])[:-1]
         shell, *holes = np.split(local, cuts)
-        pieces, warnings, growth = simple_pieces(shell, holes, self.clip)
+        pieces, warnings = simple_pieces(shell, holes, self.clip)
         for text in warnings:
             self.warn(f"{where}: {text}")
-        if growth:
-            self.warn(f"{where}: more than the vertices a prism takes: simplified"
-                      f" outward, by at most {growth:.2f} m")
         entries = []
         for xy in pieces:
             entry: dict = {"shape": "prism", "polygon": xy.tolist(), "floor": floor}

@@ -12,9 +12,10 @@ judged; a zone is not needed beyond it), or more, never less:
   warning.
 * **Holes** are cut out: the polygon is split along vertical lines through its holes
   until no piece has one, so a path may still pass through a hole.
-* **Vertex count**: a piece of more than :data:`MAX_FILE_VERTICES` vertices is
-  simplified outward only: buffered by ``t``, simplified by ``t / 2`` and kept when it
-  covers the piece (``t`` doubles from 0.25 m until it fits), so it grows by < 1.5 ``t``.
+* **Vertex count**: a piece of more than :data:`MAX_FILE_VERTICES` vertices is cut
+  in two along a line through its median vertex, again until every piece fits: any
+  vertex count, and nothing is simplified away (a prism's cost grows with its edges, and
+  the scenario's simplicity test with their square).
 """
 
 from __future__ import annotations
@@ -24,14 +25,13 @@ import shapely
 from shapely.ops import orient, split
 
 MAX_FILE_VERTICES = 128  # per prism made from a zone file polygon
-_FIRST_TOLERANCE = 0.25  # m
+_MAX_CUTS = 24  # halvings of a long ring: 2**24 x 128 vertices
 
 
 def simple_pieces(shell: np.ndarray, holes: list[np.ndarray], clip: shapely.Polygon | None
-                  ) -> tuple[list[np.ndarray], list[str], float]:
+                  ) -> tuple[list[np.ndarray], list[str]]:
     """The simple polygons ((n, 2) counter-clockwise, not closed) covering ``shell``
-    minus ``holes`` (local m) within ``clip``; repair warnings; the largest outward
-    growth (m) of a simplification (0 when none was needed)."""
+    minus ``holes`` (local m) within ``clip``, and repair warnings."""
     warnings: list[str] = []
     polygon = shapely.Polygon(shell, holes)
     if not shapely.is_valid(polygon):
@@ -48,14 +48,9 @@ def simple_pieces(shell: np.ndarray, holes: list[np.ndarray], clip: shapely.Poly
                                 f", its {len(holes)} hole(s) dropped" if holes else ""))
     if clip is not None and not clip.covers(polygon):
         polygon = polygon.intersection(clip)
-    pieces: list[np.ndarray] = []
-    growth = 0.0
-    for part in _simple(polygon):
-        part, grown = _fitted(part)
-        growth = max(growth, grown)
-        ring = orient(part, 1.0).exterior.coords
-        pieces.append(np.asarray(ring)[:-1])
-    return pieces, warnings, growth
+    pieces = [np.asarray(orient(piece, 1.0).exterior.coords)[:-1]
+              for part in _simple(polygon) for piece in _fitted(part)]
+    return pieces, warnings
 
 
 def _enclosed(shell: np.ndarray) -> shapely.Geometry:
@@ -84,16 +79,19 @@ def _simple(geometry: shapely.Geometry) -> list[shapely.Polygon]:
     return out
 
 
-def _fitted(polygon: shapely.Polygon) -> tuple[shapely.Polygon, float]:
-    """``polygon``, or with more than :data:`MAX_FILE_VERTICES` vertices an outward
-    simplification of it that covers it; and how far (m) it may have grown."""
-    if len(polygon.exterior.coords) - 1 <= MAX_FILE_VERTICES:
-        return polygon, 0.0
-    tolerance = _FIRST_TOLERANCE
-    while True:
-        grown = polygon.buffer(tolerance, quad_segs=2).simplify(tolerance / 2)
-        grown = shapely.Polygon(grown.exterior)  # a buffer has no holes it did not fill
-        if (len(grown.exterior.coords) - 1 <= MAX_FILE_VERTICES and grown.is_valid
-                and grown.covers(polygon)):
-            return grown, 1.5 * tolerance
-        tolerance *= 2.0
+def _fitted(polygon: shapely.Polygon, depth: int = 0) -> list[shapely.Polygon]:
+    """``polygon`` cut, while it has more than :data:`MAX_FILE_VERTICES` vertices, along
+    lines through its median vertex (vertical, then horizontal, in turn) into pieces
+    that together cover exactly it."""
+    coords = np.asarray(polygon.exterior.coords)[:-1]
+    if len(coords) <= MAX_FILE_VERTICES or depth >= _MAX_CUTS:
+        return [polygon]
+    axis = depth % 2
+    at = float(np.median(coords[:, axis]))
+    low, high = polygon.bounds[1 - axis] - 1.0, polygon.bounds[3 - axis] + 1.0
+    cut = shapely.LineString([(at, low), (at, high)] if axis == 0 else [(low, at), (high, at)])
+    parts = [g for g in shapely.get_parts(split(polygon, cut))
+             if isinstance(g, shapely.Polygon) and g.area > 0.0]
+    if len(parts) < 2:
+        return [polygon]
+    return [piece for part in parts for piece in _fitted(part, depth + 1)]
