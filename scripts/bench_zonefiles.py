@@ -9,7 +9,8 @@ sides whose straight line crosses the zone), planned whole process on one core
 then ``uavplan check m.plan SCENE --airspace FILE``. Two named scenes: Zurich (Irchel)
 with the 1,179-zone Swiss ED-318 dataset, and the 3.7 km route around the 1 km-radius
 Reichenbach circle of the che-1 file. Prints a Markdown table: exit codes, median wall
-time (s) and peak memory (MB, the process's max RSS) of plan and check.
+and CPU time (s; user + system: on a shared machine the wall time also counts other
+processes) and peak memory (MB, the process's max RSS) of plan and check.
 """
 
 from __future__ import annotations
@@ -55,8 +56,9 @@ def main() -> None:
               ("Reichenbach circle r = 1 km, 3.7 km route", CHE1, reichenbach())]
     for name, index, ground in SCENES:
         scenes.append((f"{name} feature {index}", name, beside(ZONES / name, index, ground)))
-    print("| scene | plan exit | plan s | plan MB | check exit | check s | check MB |")
-    print("|---|---|---|---|---|---|---|")
+    print("| scene | plan exit | plan wall s | plan CPU s | plan MB | check exit | check wall s"
+          " | check CPU s | check MB |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for k, (label, file, scenario) in enumerate(scenes):
         path = work / f"scene{k}.json"
         path.write_text(json.dumps(scenario))
@@ -66,14 +68,14 @@ def main() -> None:
         check_runs = [run(["check", str(plan), str(path), "--airspace", str(ZONES / file)])
                       for _ in range(args.runs)] if plan.exists() else []
         print(f"| {label} | {cell(plan_runs)} | {cell(check_runs)} |")
-        for _, _, _, err in plan_runs[:1]:
+        for *_, err in plan_runs[:1]:
             if err.strip():
-                print(f"|  | {err.strip().splitlines()[-1][:160]} | | | | | |")
+                print(f"|  | {err.strip().splitlines()[-1][:160]} | | | | | | | |")
     shutil.rmtree(work)
 
 
-def run(arguments: list[str]) -> tuple[int, float, float, str]:
-    """(exit code, wall s, max RSS MB, stderr) of one whole ``uavplan`` process."""
+def run(arguments: list[str]) -> tuple[int, float, float, float, str]:
+    """(exit code, wall s, CPU s, max RSS MB, stderr) of one whole ``uavplan`` process."""
     pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     start = time.perf_counter()
@@ -84,23 +86,25 @@ def run(arguments: list[str]) -> tuple[int, float, float, str]:
     wall = time.perf_counter() - start
     child.stderr.close()
     child.returncode = os.waitstatus_to_exitcode(status)
-    return child.returncode, wall, usage.ru_maxrss / 1024, stderr
+    return (child.returncode, wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024,
+            stderr)
 
 
-def cell(runs: list[tuple[int, float, float, str]]) -> str:
+def cell(runs: list[tuple[int, float, float, float, str]]) -> str:
     if not runs:
-        return "- | - | -"
+        return "- | - | - | -"
     codes = sorted({r[0] for r in runs})
     return (f"{','.join(map(str, codes))} | {statistics.median(r[1] for r in runs):.2f}"
-            f" | {max(r[2] for r in runs):.0f}")
+            f" | {statistics.median(r[2] for r in runs):.2f} | {max(r[3] for r in runs):.0f}")
 
 
 def zurich() -> dict:
-    """Irchel Park, Zurich: 3 km x 2.1 km under CTR ZURICH's 120 m AGL floor, beside the
-    LSZH and LSMD zones."""
+    """Zurich (origin Irchel Park): 5 km x 3.85 km under CTR ZURICH's 120 m AGL floor,
+    from beyond the Zurich West prison zone (0-150 m, in the way) to beside the LSZH
+    and LSMD zones."""
     return {"name": "zurich-swiss", "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
-            "bounds": {"min": [-1500, -1500, 0], "max": [1500, 650, 110]},
-            "start": [-1300, -1300, 30], "goal": [1300, 500, 40], "clearance": 2.0}
+            "bounds": {"min": [-2600, -2600, 0], "max": [2400, 1250, 110]},
+            "start": [-2500, -2500, 30], "goal": [1500, 550, 40], "clearance": 2.0}
 
 
 def reichenbach() -> dict:

@@ -598,10 +598,15 @@ def _rough_box(feature: Any, fmt: str) -> tuple[np.ndarray | None, bool]:
     boxes, faulty = [], False
     for positions, radius in items:
         try:
-            p = np.array([q[:2] for q in positions], dtype=float).reshape(-1, 2)
+            p = np.array(positions, dtype=float)
+            p = p[:, :2] if p.ndim == 2 and p.shape[1] >= 2 else np.array(
+                [q[:2] for q in positions], dtype=float).reshape(-1, 2)
         except (TypeError, ValueError, IndexError):
-            faulty = True
-            continue
+            try:
+                p = np.array([q[:2] for q in positions], dtype=float).reshape(-1, 2)
+            except (TypeError, ValueError, IndexError):
+                faulty = True
+                continue
         p = p[np.all(np.isfinite(p), axis=1)]
         if not len(p):
             faulty = True

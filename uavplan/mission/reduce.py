@@ -21,8 +21,8 @@ from ..scenario import Scenario
 
 _BLOCK = 256  # chords judged per matrix product
 _BOUNDS_SLACK = 1e-6  # m, the planner's own feasibility slack
-_STRIDE = 8  # the tolerance test first meets every _STRIDE-th sample
-_SLACK = 1e-6  # m: a sample that far beyond the tolerance settles the test
+_RUN = 16  # samples per run in the tolerance test's bounds
+_SLACK = 1e-6  # m: a bound this far from the tolerance settles the test
 
 
 def reduce_path(path: np.ndarray, scenario: Scenario, tolerance: float, margin: float) -> list[int]:
@@ -89,25 +89,60 @@ def _max_deviation(path: np.ndarray, i: int, ends: np.ndarray) -> np.ndarray:
 
 
 def _within(path: np.ndarray, i: int, ends: np.ndarray, tolerance: float) -> np.ndarray:
-    """``_max_deviation(path, i, ends) <= tolerance``, sooner: an end whose chord is
-    farther than the tolerance (plus :data:`_SLACK`) from one of every
-    :data:`_STRIDE`-th sample fails at once; only the others are measured in full."""
+    """``_max_deviation(path, i, ends) <= tolerance``, sooner, by runs of :data:`_RUN`
+    samples: the distance to a chord is convex, so a run's samples lie no farther from it
+    than the farther of the run's first and last sample plus their largest distance from
+    the segment joining those two. A run whose two ends lie beyond the tolerance (plus
+    :data:`_SLACK`) fails its chords at once, a run whose bound lies within it (less the
+    slack) passes, and only the other runs and the samples no whole run holds are
+    measured one by one."""
     count = ends[-1] - i - 1
-    if count <= 4 * _STRIDE:
+    if count <= 4 * _RUN:
         return _max_deviation(path, i, ends) <= tolerance
-    picks = np.arange(i + 1, ends[-1], _STRIDE)
-    inner = path[picks] - path[i]
+    inner = path[i + 1 : ends[-1]] - path[i]
     chords = path[ends] - path[i]
-    along = chords @ inner.T
+    runs = count // _RUN
+    whole = inner[: runs * _RUN].reshape(runs, _RUN, 3)
+    first, last = whole[:, 0], whole[:, -1]
+    span = last - first
+    span2 = np.maximum(np.einsum("ij,ij->i", span, span), 1e-300)
+    rel = whole - first[:, None, :]
+    u = np.clip(np.einsum("rkj,rj->rk", rel, span) / span2[:, None], 0.0, 1.0)
+    spread = np.sqrt(np.maximum(np.einsum("rkj,rkj->rk", rel, rel) - 2.0 * u * np.einsum(
+        "rkj,rj->rk", rel, span) + u * u * span2[:, None], 0.0)).max(axis=1)
+    reach = np.maximum(_distances(chords, first), _distances(chords, last))  # (B, R)
+    start = i + 1 + np.arange(runs) * _RUN  # each run's first sample
+    inside = (start + _RUN)[None, :] <= ends[:, None]
+    ok = ~(inside & (reach > tolerance + _SLACK)).any(axis=1)
+    settled = inside & (reach + spread[None, :] <= tolerance - _SLACK)
+    b_run, r_run = np.nonzero(~settled & ok[:, None] & (start[None, :] < ends[:, None]))
+    b_idx = np.repeat(b_run, _RUN)
+    s_idx = (r_run[:, None] * _RUN + np.arange(_RUN)[None, :]).ravel()
+    tail = np.arange(runs * _RUN, count)
+    b_open = np.flatnonzero(ok)
+    b_idx = np.concatenate([b_idx, np.repeat(b_open, len(tail))])
+    s_idx = np.concatenate([s_idx, np.tile(tail, len(b_open))])
+    keep = s_idx < ends[b_idx] - i - 1
+    b_idx, s_idx = b_idx[keep], s_idx[keep]
+    if len(b_idx):
+        c, p = chords[b_idx], inner[s_idx]
+        along = np.einsum("ij,ij->i", c, p)
+        chord2 = np.maximum(np.einsum("ij,ij->i", c, c), 1e-300)
+        t = np.clip(along / chord2, 0.0, 1.0)
+        off2 = np.einsum("ij,ij->i", p, p) - 2.0 * t * along + t * t * chord2
+        worst = np.zeros(len(ends))
+        np.maximum.at(worst, b_idx, off2)
+        ok &= np.sqrt(np.maximum(worst, 0.0)) <= tolerance
+    return ok
+
+
+def _distances(chords: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(B, R) distances (m) of ``points`` (R, 3) to the chords from 0 to ``chords`` (B, 3)."""
+    along = chords @ points.T
     chord2 = np.maximum((chords**2).sum(axis=1), 1e-300)[:, None]
     t = np.clip(along / chord2, 0.0, 1.0)
-    off2 = (inner**2).sum(axis=1)[None, :] - 2.0 * t * along + t * t * chord2
-    off2[picks[None, :] >= ends[:, None]] = 0.0
-    maybe = np.sqrt(np.maximum(off2.max(axis=1), 0.0)) <= tolerance + _SLACK
-    out = np.zeros(len(ends), dtype=bool)
-    if maybe.any():
-        out[maybe] = _max_deviation(path, i, ends[maybe]) <= tolerance
-    return out
+    return np.sqrt(np.maximum((points**2).sum(axis=1)[None, :] - 2.0 * t * along
+                              + t * t * chord2, 0.0))
 
 
 def _clear(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float) -> np.ndarray:
