@@ -17,7 +17,7 @@ from flightlog_writers import fly, write_tlog
 from independent import file_legs
 
 from uavplan.cli import main
-from uavplan.scenario import Origin
+from uavplan.world.geodesy import Origin
 
 ORIGIN = {"lat": 47.397742, "lon": 8.545594, "alt": 488.0}
 # the zone's near edge is 3.5 m north of the straight line y = 0, which runs along the

@@ -18,10 +18,10 @@ import shapely
 from click.testing import CliRunner
 from independent import enu
 
-from uavplan.airspace import Region, parse_time, read_zone_file, select
 from uavplan.cli import main
-from uavplan.errors import ScenarioError
-from uavplan.scenario import Origin
+from uavplan.core.errors import ScenarioError
+from uavplan.world.geodesy import Origin
+from uavplan.world.zonefiles import Region, parse_time, read_zone_file, select
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "real" / "zones"

@@ -12,7 +12,7 @@ from typing import Any
 
 import click
 
-from ..errors import UavplanError
+from ..core.errors import UavplanError
 
 
 def report_errors(command: Callable[..., Any]) -> Callable[..., Any]:
@@ -88,16 +88,16 @@ def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, qu
                        loader: Callable[..., Any] | None = None, margin: float = 0.0,
                        around: Any = None):
     """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
-    :func:`uavplan.scenario.load_scenario`); prints their summary. A file zone is kept
+    :func:`uavplan.world.scenario.load_scenario`); prints their summary. A file zone is kept
     when it can come within the clearance + ``margin`` (m, the track margin the judged
     legs keep) of the bounds or of ``around`` ((n, 2) latitude, longitude degrees: the
     positions judged)."""
     if loader is None:
-        from ..scenario import load_scenario as loader
+        from ..world.scenario import load_scenario as loader
 
     at = None
     if at_time is not None:
-        from ..airspace import parse_time
+        from ..world.zonefiles import parse_time
 
         at = parse_time(at_time)
     loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction),

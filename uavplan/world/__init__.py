@@ -1,1 +1,1 @@
-"""The world a plan is made in: zones, zone files, schedules, geodesy."""
+"""The world a plan is made in: scenario, zones, zone files, schedules, geodesy."""

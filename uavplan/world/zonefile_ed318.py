@@ -45,7 +45,7 @@ def recognised(features: list) -> bool:
 
 def read_feature(reader: Any, feature: Any, i: int, at: str) -> list:
     """One ED-318 feature's zones (``reader`` is the zone file reader)."""
-    from ..applicability import read_applicability
+    from .schedule import read_applicability
 
     feature = reader.obj(feature, at)
     props = reader.obj(reader.key(feature, "properties", at), f"{at}.properties")
@@ -127,6 +127,6 @@ def _layer(reader: Any, layer: Any, at: str) -> tuple[float, float]:
 
 def reader_shown(value: Any) -> str:
     """``value`` quoted and cut for a message."""
-    from ..jsonfields import shown
+    from ..core.jsonfields import shown
 
     return repr(shown(str(value)))

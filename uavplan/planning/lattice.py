@@ -1,5 +1,5 @@
 """A 3D lattice route: the auto pipeline's fallback when no plane through start and goal
-holds a route (:mod:`uavplan.auto`).
+holds a route (:mod:`uavplan.planning.auto`).
 
 Nodes are the points of a regular grid over the bounds (about :data:`NODES` of them)
 outside every zone inflated by the clearance + margin, plus start and goal; edges join
@@ -14,7 +14,6 @@ start or the goal is boxed in.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,9 +149,3 @@ def _taut(path, centers, reach) -> np.ndarray:
         kept.append(int(max(last, i + 1)))
     return path[kept]
 
-
-def lattice_cells(scenario, nodes: int = NODES) -> float:
-    """The lattice's cell diagonal (m) for ``scenario``: the finest gap it can thread."""
-    extent = np.maximum(scenario.bounds_max - scenario.bounds_min, 0.0)
-    live = extent > 0
-    return math.sqrt(3.0) * (float(np.prod(extent[live])) / nodes) ** (1 / max(int(live.sum()), 1))

@@ -23,7 +23,7 @@ The format is told by content, never by name:
   ``applicability`` properties are read as in ED-269 when present.
 
 Anything else, or a field uavplan does not read whose name says it could change a
-zone's extent or time (:func:`unread_field`), is a :class:`~uavplan.errors.ScenarioError`
+zone's extent or time (:func:`unread_field`), is a :class:`~uavplan.core.errors.ScenarioError`
 (exit 2) naming the file, the zone and the field: never a silent default.
 
 Positions: [lon, lat] (WGS84 degrees) -> local ENU metres about the scenario origin,
@@ -40,16 +40,16 @@ built — a national dataset costs only its zones near the flight — and polygo
 clipped to it (plus :data:`CLIP_MARGIN`). Skipped zones whose coordinates are partly
 unreadable are counted in the summary, not refused.
 
-Names: each zone is named for messages (:func:`uavplan.scenario.zone_label`): an ED-269
+Names: each zone is named for messages (:func:`uavplan.world.scenario.zone_label`): an ED-269
 zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feature by
 its ``id`` (else its ``identifier`` property) and its ``name`` property; either alone
 when only one is given, and no name without both. A zone of several volumes names each,
 ``CHE-IRC-002 (Crane) volume 2 of 3``, and a polygon split into several prisms each
 ``part 1 of 2``. Whitespace runs become one space and a name is cut to
-:data:`~uavplan.scenario.MAX_ZONE_NAME` characters.
+:data:`~uavplan.world.fields.MAX_ZONE_NAME` characters.
 
 Filters: ``at`` (an aware :class:`datetime.datetime`) keeps only zones whose
-applicability covers it (:mod:`uavplan.applicability`); zones without one are always
+applicability covers it (:mod:`uavplan.world.schedule`); zones without one are always
 active. ``ignore`` leaves out zones by restriction (e.g. ``REQ_AUTHORISATION``; ED-318's
 spelling ``REQ_AUTHORIZATION`` is the same restriction).
 """
@@ -66,14 +66,15 @@ from typing import Any
 import numpy as np
 import shapely
 
-from .applicability import Period, read_applicability
-from .applicability import parse_time as parse_time  # re-exported: the CLI's --at
-from .errors import ScenarioError
-from .fileio import read_input
-from .jsonfields import FieldReader, kind, shown
-from .scenario import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, Origin
-from .world import zonefile_ed318, zonefile_openaip
-from .world.zonefile_geometry import simple_pieces
+from ..core.errors import ScenarioError
+from ..core.fileio import read_input
+from ..core.jsonfields import FieldReader, kind, shown
+from . import zonefile_ed318, zonefile_openaip
+from .fields import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME
+from .geodesy import Origin
+from .schedule import Period, read_applicability
+from .schedule import parse_time as parse_time  # re-exported: the CLI's --at
+from .zonefile_geometry import simple_pieces
 
 FOOT = 0.3048  # m
 UNITS = {"M": 1.0, "FT": FOOT}
@@ -502,7 +503,7 @@ def zone_name(identifier: Any, name: Any, part: int = 0, parts: int = 1,
     ``... volume 2 of 3`` for ``part`` 1 of a zone of ``parts`` volumes, then ``extra``.
     Strings (and a GeoJSON id's integers) count; whitespace runs become one space,
     unprintable characters are escaped and the result fits
-    :data:`~uavplan.scenario.MAX_ZONE_NAME`."""
+    :data:`~uavplan.world.fields.MAX_ZONE_NAME`."""
     words = [_clean(x) for x in (identifier, name) if _nameable(x)]
     words = [w for w in words if w]
     if len(words) == 2 and words[0] == words[1]:
