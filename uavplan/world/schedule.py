@@ -18,7 +18,10 @@ here. The day is the day in the ``startTime``'s offset. An ``endTime`` at or bef
 ``06:00Z`` on ``FRI`` runs Friday 22:00 to Saturday 06:00, and ``00:00Z`` .. ``00:00Z``
 is the whole day (AIXM's H24, from which ED-269's schedule comes). ``endTime`` may be
 ``24:00`` (the end of the day). ED-318's sunrise/sunset events (``startEvent``,
-``endEvent``) are not supported. Any fault is :class:`~uavplan.core.errors.ScenarioError`
+``endEvent``) are not supported. ED-318's ``limitedApplicability`` is read the same way;
+the Swiss CIS sample names the schedule ``dailyPeriod``, and a daily period with no day
+and no times (its only one) restricts nothing. A key outside these in an entry or a
+daily period is refused: it may change when the zone is active. Any fault is :class:`~uavplan.core.errors.ScenarioError`
 naming the file, the zone and the field.
 """
 

@@ -20,6 +20,8 @@ judged; a zone is not needed beyond it), or more, never less:
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import shapely
 from shapely.ops import orient, split
@@ -35,7 +37,7 @@ def simple_pieces(shell: np.ndarray, holes: list[np.ndarray], clip: shapely.Poly
     warnings: list[str] = []
     polygon = shapely.Polygon(shell, holes)
     if not shapely.is_valid(polygon):
-        reason = shapely.is_valid_reason(polygon)
+        reason = _readable(shapely.is_valid_reason(polygon))
         outer = shapely.Polygon(shell)
         if holes and shapely.is_valid(outer):
             polygon = outer
@@ -51,6 +53,13 @@ def simple_pieces(shell: np.ndarray, holes: list[np.ndarray], clip: shapely.Poly
     pieces = [np.asarray(orient(piece, 1.0).exterior.coords)[:-1]
               for part in _simple(polygon) for piece in _fitted(part)]
     return pieces, warnings
+
+
+def _readable(reason: str) -> str:
+    """GEOS's validity reason with its point in local metres: ``Ring Self-intersection at
+    x 395.5 m, y 33.0 m``."""
+    return re.sub(r"\[\s*(\S+)\s+(\S+)\s*\]",
+                  lambda m: f" at x {float(m[1]):.1f} m, y {float(m[2]):.1f} m", reason)
 
 
 def _enclosed(shell: np.ndarray) -> shapely.Geometry:

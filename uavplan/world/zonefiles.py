@@ -56,6 +56,7 @@ spelling ``REQ_AUTHORIZATION`` is the same restriction).
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from dataclasses import dataclass, field
@@ -598,10 +599,11 @@ def _rough_box(feature: Any, fmt: str) -> tuple[np.ndarray | None, bool]:
         return None, True
     boxes, faulty = [], False
     for positions, radius in items:
-        try:
-            p = np.array(positions, dtype=float)
-            p = p[:, :2] if p.ndim == 2 and p.shape[1] >= 2 else np.array(
-                [q[:2] for q in positions], dtype=float).reshape(-1, 2)
+        try:  # [[lon, lat], ...] in one pass; anything else below
+            p = np.fromiter(itertools.chain.from_iterable(positions), dtype=float)
+            if len(p) != 2 * len(positions):
+                raise ValueError("not all [lon, lat]")
+            p = p.reshape(-1, 2)
         except (TypeError, ValueError, IndexError):
             try:
                 p = np.array([q[:2] for q in positions], dtype=float).reshape(-1, 2)
