@@ -21,8 +21,8 @@ is the whole day (AIXM's H24, from which ED-269's schedule comes). ``endTime`` m
 ``endEvent``) are not supported. ED-318's ``limitedApplicability`` is read the same way;
 the Swiss CIS sample names the schedule ``dailyPeriod``, and a daily period with no day
 and no times (its only one) restricts nothing. A key outside these in an entry or a
-daily period is refused: it may change when the zone is active. Any fault is :class:`~uavplan.core.errors.ScenarioError`
-naming the file, the zone and the field.
+daily period is refused: it may change when the zone is active. Any fault is
+:class:`~uavplan.core.errors.ScenarioError` naming the file, the zone and the field.
 """
 
 from __future__ import annotations
