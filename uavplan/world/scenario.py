@@ -284,13 +284,12 @@ def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, cle
 
     low, high = np.array(bmin, float), np.array(bmax, float)
     low[2] = min(low[2], 0.0)  # the climb and landing columns
-    if around is not None and len(around):
+    geo = np.empty((0, 2)) if around is None else np.asarray(around, float).reshape(-1, 2)
+    geo = geo[np.all(np.isfinite(geo), axis=1) & (np.abs(geo[:, 0]) <= 90.0)
+              & (np.abs(geo[:, 1]) <= 180.0)]
+    if len(geo):
         from .geodesy import geodetic2local
 
-        geo = np.asarray(around, float).reshape(-1, 2)
-        geo = geo[np.all(np.isfinite(geo), axis=1) & (np.abs(geo[:, 0]) <= 90.0)
-                  & (np.abs(geo[:, 1]) <= 180.0)]
-    if around is not None and len(geo):
         local = geodetic2local(np.column_stack([geo, np.full(len(geo), origin.alt)]), origin)
         low[:2] = np.minimum(low[:2], local[:, :2].min(axis=0))
         high[:2] = np.maximum(high[:2], local[:, :2].max(axis=0))
