@@ -14,18 +14,24 @@
   u16 size, u8 type, payload.
 
 A *flight* is an (N, 5) array of time since boot s, lat deg, lon deg, alt m AMSL,
-altitude above home m.
+altitude above home m, at the resolution the logs record (1e-7 deg, 1 mm): the
+committed fixtures are then the same bytes wherever they are written, although
+pymap3d's floating-point results differ in the last bit between machines (numpy's
+trigonometry is vectorised differently per CPU: the ULog fixture, which stores
+doubles, once differed in one latitude and one longitude by 1 ulp).
 """
 
 from __future__ import annotations
 
+import json
 import struct
 from pathlib import Path
 
 import numpy as np
+import pymap3d
+from independent import file_legs
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uavplan.world.geodesy import local2geodetic
 from uavplan.world.scenario import Origin
 
 BOOT_UNIX = 1_760_000_000.0  # s: the UNIX time the simulated autopilot booted
@@ -45,9 +51,11 @@ def fly(waypoints: np.ndarray, origin: Origin, speed: float = 5.0, rate: float =
     times = np.arange(0.0, arrive[-1] + wait, 1.0 / rate) + 3.0  # boots 3 s before the log
     local = np.column_stack([np.interp(times - 3.0, arrive, waypoints[:, i]) for i in range(3)])
     local[:, 2] += ground - waypoints[0, 2]
-    geo = local2geodetic(local, origin)
-    home = geo[0, 2] if home_alt is None else home_alt
-    return np.column_stack([times, geo[:, 0], geo[:, 1], geo[:, 2], geo[:, 2] - home])
+    lat, lon, alt = pymap3d.enu2geodetic(local[:, 0], local[:, 1], local[:, 2],
+                                         origin.lat, origin.lon, origin.alt)
+    lat, lon, alt = np.round(lat, 7), np.round(lon, 7), np.round(alt, 3)
+    home = alt[0] if home_alt is None else home_alt
+    return np.column_stack([times, lat, lon, alt, np.round(alt - home, 3)])
 
 
 def write_tlog(path: Path, flight: np.ndarray, system: int = 1, component: int = 1,
@@ -91,6 +99,45 @@ def write_dataflash(path: Path, flight: np.ndarray) -> None:
     path.write_bytes(bytes(out))
 
 
+# ArduPilot's GPS record: ArduCopter 4.x (TimeUS first) and ArduCopter 3.3 (T last, ms)
+GPS_LAYOUTS = {
+    "4.x": ("QBBIHBcLLeffffB", "TimeUS,I,Status,GMS,GWk,NSats,HDop,Lat,Lng,Alt,Spd,GCrs,VZ,Yaw,U"),
+    "3.3": ("BIHBcLLeeEefI", "Status,TimeMS,Week,NSats,HDop,Lat,Lng,RelAlt,Alt,Spd,GCrs,VZ,T"),
+}
+_DF_STRUCT = {"Q": "Q", "B": "B", "I": "I", "H": "H", "c": "h", "L": "i", "e": "i", "f": "f",
+              "E": "I"}
+
+
+def write_dataflash_gps(path: Path, flight: np.ndarray, status: np.ndarray,
+                        layout: str = "4.x") -> None:
+    """``flight`` as ArduPilot ``GPS`` records only (no ``POS``), fix ``status`` per sample."""
+    fmt, columns = GPS_LAYOUTS[layout]
+    gps_id = 2
+    pack = struct.Struct("<" + "".join(_DF_STRUCT[c] for c in fmt))
+    out = bytearray()
+    out += _fmt_record(_FMT_ID, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns")
+    out += _fmt_record(gps_id, 3 + pack.size, "GPS", fmt, columns)
+    for (t, lat, lon, alt, rel), fix in zip(flight, status, strict=True):
+        values = {"TimeUS": int(round(t * 1e6)), "T": int(round(t * 1e3)), "I": 0,
+                  "Status": int(fix), "Lat": int(round(lat * 1e7)), "Lng": int(round(lon * 1e7)),
+                  "Alt": int(round(alt * 100)), "RelAlt": int(round(rel * 100)), "NSats": 10}
+        row = [values.get(name, 0) for name in columns.split(",")]
+        out += b"\xa3\x95" + bytes([gps_id]) + pack.pack(*row)
+    path.write_bytes(bytes(out))
+
+
+def write_tlog_gps(path: Path, flight: np.ndarray, fix: np.ndarray) -> None:
+    """``flight`` as GPS_RAW_INT only (``fix`` type per sample), time_usec since boot."""
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    out = bytearray()
+    for (t, lat, lon, alt, _rel), kind in zip(flight, fix, strict=True):
+        msg = mav.gps_raw_int_encode(int(round(t * 1e6)), int(kind), int(round(lat * 1e7)),
+                                     int(round(lon * 1e7)), int(round(alt * 1e3)), 80, 120,
+                                     500, 9000, 10)
+        out += struct.pack(">Q", int(round((BOOT_UNIX + t) * 1e6))) + msg.pack(mav)
+    path.write_bytes(bytes(out))
+
+
 def _ulog_message(kind: bytes, payload: bytes) -> bytes:
     return struct.pack("<HB", len(payload), kind[0]) + payload
 
@@ -109,11 +156,26 @@ def write_ulog(path: Path, flight: np.ndarray, home: bool = True) -> None:
     if home:
         out += _ulog_message(b"A", struct.pack("<BH", 0, 1) + b"home_position")
         first = flight[0]
-        out += _ulog_message(b"D", struct.pack("<HQddfB", 1, int(first[0] * 1e6) - 1,
+        out += _ulog_message(b"D", struct.pack("<HQddfB", 1, int(round(first[0] * 1e6)) - 1,
                                                first[1], first[2], first[3] - first[4], 1))
     for t, lat, lon, alt, _rel in flight:
         out += _ulog_message(b"D", struct.pack("<HQddff", 0, int(round(t * 1e6)), lat, lon,
                                                alt, 0.5))
+    path.write_bytes(bytes(out))
+
+
+def write_ulog_gps(path: Path, flight: np.ndarray, fix: np.ndarray,
+                   topic: str = "sensor_gps") -> None:
+    """``flight`` as a GPS topic only, PX4 v1.14+ layout (``latitude_deg``, ``longitude_deg``,
+    ``altitude_msl_m`` double; ``fix_type``), no home_position."""
+    out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", 0))
+    out += _ulog_message(b"B", bytes(8) + bytes(8) + bytes(24))
+    out += _ulog_message(b"F", topic.encode() + b":uint64_t timestamp;double latitude_deg;"
+                               b"double longitude_deg;double altitude_msl_m;uint8_t fix_type;")
+    out += _ulog_message(b"A", struct.pack("<BH", 0, 0) + topic.encode())
+    for (t, lat, lon, alt, _rel), kind in zip(flight, fix, strict=True):
+        out += _ulog_message(b"D", struct.pack("<HQdddB", 0, int(round(t * 1e6)), lat, lon,
+                                               alt, int(kind)))
     path.write_bytes(bytes(out))
 
 
@@ -135,17 +197,16 @@ FIXTURES = {
 
 
 def fixture_flight(name: str) -> np.ndarray:
-    """The flight of fixture ``name`` (see :data:`FIXTURES`)."""
-    from uavplan.mission.formats import read_mission
-    from uavplan.mission.safety import flown_route
-    from uavplan.world.scenario import load_scenario
+    """The flight of fixture ``name`` (see :data:`FIXTURES`).
 
-    scenario = load_scenario(ROOT / "missions" / "irchel-park.json")
+    Built without uavplan's code (the mission's legs by ``tests/independent.py``,
+    geodesy by pymap3d), so a change there does not change the fixtures.
+    """
+    origin = json.loads((ROOT / "missions" / "irchel-park.json").read_text())["origin"]
     route = FIXTURES[name]
     if route is None:
-        route = flown_route(read_mission(FLOWN / "flown-irchel-park.waypoints"),
-                            scenario).points
-    return fly(np.array(route, dtype=float), scenario.origin)
+        route = file_legs(FLOWN / "flown-irchel-park.waypoints", ".waypoints", origin)
+    return fly(np.array(route, dtype=float), Origin(**origin))
 
 
 def write_fixtures(folder: Path) -> list[Path]:

@@ -8,10 +8,13 @@ import click
 import numpy as np
 
 from ..core.errors import UnsafeMissionError
+from ..link.storage import FENCE_STORES, fence_shapes
+from ..mission.fence import fence_clearances
 from ..mission.formats import read_mission
+from ..mission.model import Mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
-from ..world.scenario import load_scenario
+from ..world.scenario import Scenario, load_scenario
 from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
 
 
@@ -47,7 +50,7 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
                                around=mission_positions(loaded))
     report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
-    for note in report.notes:
+    for note in [*report.notes, *fence_notes(loaded, report, zones, margin)]:
         click.echo(f"note: {note}")
     problems = report.problems()
     for line in problems:
@@ -65,6 +68,27 @@ def mission_positions(mission) -> np.ndarray:
     if mission.home is not None:
         items.append((mission.home.lat, mission.home.lon))
     return np.array(items, float).reshape(-1, 2)
+
+
+def fence_notes(mission: Mission, report: SafetyReport, scenario: Scenario,
+                margin: float) -> list[str]:
+    """What an ordinary flight or the vehicle would make of the file's fence: each
+    exclusion fence closer to the legs (plan view) than the track margin, and a fence
+    larger than the firmware holds (uavplan.link.storage.FENCE_STORES)."""
+    notes = []
+    for name, gap in fence_clearances(mission.fence, report.route, scenario):
+        if gap < 0:
+            notes.append(f"fence: a leg crosses the {name} in plan view: with the fence"
+                         " enabled the vehicle breaches it on this mission")
+        elif gap < margin:
+            notes.append(f"fence: the {name} lies {gap:.2f} m from the legs in plan view,"
+                         f" within the {margin:g} m track margin: an ordinary flight may"
+                         " trip it and its action")
+    store = FENCE_STORES.get(mission.firmware)
+    if store is not None and not store.holds(*fence_shapes(mission.fence)):
+        notes.append(f"fence: {store.usage(mission.fence)}, and {store.name} holds"
+                     f" {store.limit()}: it refuses this fence")
+    return notes
 
 
 def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0.0) -> str:
