@@ -67,9 +67,11 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
       uavplan check-flight tests/flightlogs/clean.tlog missions/irchel-park.json \\
           --airspace missions/airspace/irchel-ed269.json --at 2026-07-01T10:00Z
     """
-    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
-                                         quiet, loader=load_scenario)
     flights = read_flights(log)
+    judged = np.concatenate([np.column_stack([t.lat, t.lon]) for t in flights]) if flights \
+        else None
+    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
+                                         quiet, loader=load_scenario, around=judged)
     route = None
     home_alt = None
     notes: list[str] = []

@@ -173,7 +173,7 @@ def fence_clearances(fence: list[MissionItem], route: FlownRoute,
         return []
 
     def ground(items: list[MissionItem]) -> np.ndarray:
-        where = np.array([[i.lat, i.lon, scenario.origin.alt] for i in items])
+        where = np.array([[i.lat, i.lon, scenario.origin.alt] for i in items]).reshape(-1, 3)
         return geodetic2local(where, scenario.origin)[:, :2]
 
     rings = []
