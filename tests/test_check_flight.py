@@ -287,7 +287,7 @@ def test_ground_below_zero_is_tolerated_and_ground_time_is_not_judged(tmp_path):
     assert not report.excursions
 
 
-@pytest.mark.parametrize(("ground", "inside"), [(-1.5, True), (-0.75, True), (-2.5, False)])
+@pytest.mark.parametrize(("ground", "inside"), [(-1.5, True), (-0.75, True), (-3.0, False)])
 def test_standing_in_a_ground_floored_zone_is_reported_apart(tmp_path, ground, inside):
     """GPS/baro noise puts the standing vehicle up to 2 m below the origin: still inside a
     ground-floored cylinder's footprint (reported as on the ground, not as an entry), and
@@ -305,7 +305,7 @@ def test_standing_in_a_ground_floored_zone_is_reported_apart(tmp_path, ground, i
         assert result.exit_code == 0, result.output
         assert stays[0].startswith("on the ground inside nfz[0]'s footprint t=3.0..")
         assert "bounds: inside throughout" in result.stdout
-    else:  # 2.5 m below: beyond the tolerance, below the box's floor at take-off and landing
+    else:  # 3 m below: the judged part starts and ends 0.5 m up, 2.5 m below the box floor
         assert result.exit_code == 4, result.output
         assert "track leaves the bounds" in result.stderr and "enters" not in result.output
 

@@ -52,7 +52,7 @@ def test_a_log_that_ends_in_the_air_is_not_passed(tmp_path, suffix):
     """Cut where the vehicle is 33 m up (the 10 m -> 36 m climb, clear of the sphere)."""
     flight = fly(np.array([[5, 5, 0], [5, 5, 10], [5, 90, 10], [5, 90, 36], [95, 90, 36],
                            [95, 90, 0]], float), ORIGIN)
-    cut = int(np.argmax(flight[:, 4] > 33.0))
+    cut = int(np.argmax(flight[:, 4] > 32.9))  # the sample 33.0 m up
     log = tmp_path / f"cut{suffix}"
     WRITERS[suffix](log, flight[:cut + 1])
     result = run(log, scenario_file(tmp_path))

@@ -85,9 +85,13 @@ def airspace_options(command):
 
 
 def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
-                       loader: Callable[..., Any] | None = None):
+                       loader: Callable[..., Any] | None = None, margin: float = 0.0,
+                       around: Any = None):
     """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
-    :func:`uavplan.world.scenario.load_scenario`); prints their summary."""
+    :func:`uavplan.world.scenario.load_scenario`); prints their summary. A file zone is kept
+    when it can come within the clearance + ``margin`` (m, the track margin the judged
+    legs keep) of the bounds or of ``around`` ((n, 2) latitude, longitude degrees: the
+    positions judged)."""
     if loader is None:
         from ..world.scenario import load_scenario as loader
 
@@ -96,7 +100,21 @@ def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, qu
         from ..world.zonefiles import parse_time
 
         at = parse_time(at_time)
-    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction))
+    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction),
+                    margin=margin, around=around)
     if loaded.airspace_note and not quiet:
         click.echo(loaded.airspace_note, err=True)
     return loaded
+
+
+def read_mission_with_home(path: Path):
+    """The mission file at ``path``, refused (exit 2, naming the file) without a home:
+    its relative altitudes would mean nothing."""
+    from ..mission.formats import read_mission
+    from ..mission.formats.common import MissionFileError
+
+    mission = read_mission(path)
+    if mission.home is None:
+        raise MissionFileError(f"{path}: the mission has no home position (a .waypoints file"
+                               " holds it in row 0): relative altitudes are undefined")
+    return mission

@@ -5,13 +5,14 @@ column over its footprint. Exported with a sphere's radius, a cylinder's circle 
 prism's polygon, that column contains the zone, so it is conservative horizontally,
 but it also forbids flying over or under the zone, which a 3D plan may legitimately
 do, and the flown track strays from the legs by up to the track margin
-(:mod:`uavplan.mission.tracking`). A zone is therefore fenced only when every flown leg
-(climb and descent included) keeps the track margin from its footprint in plan view,
-plus the lean of the geodetic vertical from local z (:func:`column_lean`); an ordinary
-flight then never touches the fence. Of those, the zones nearest the path are fenced
-first while the autopilot's fence store holds them (:class:`FenceCapacity`, measured in
-:mod:`uavplan.link.storage`);
-a zone that does not fit is passed over for the next. The zones left out are returned so
+(:mod:`uavplan.mission.tracking`). The column is the geodetic vertical over the
+footprint, which is the local vertical (:mod:`uavplan.world.geodesy`) at any distance
+from the origin. A zone is therefore fenced only when every flown leg (climb and
+descent included) keeps the track margin plus :data:`FENCE_ROUNDING` from its footprint
+in plan view; an ordinary flight then never touches the fence. Of those, the zones
+nearest the path are fenced first while the autopilot's fence store holds them
+(:class:`FenceCapacity`, measured in :mod:`uavplan.link.storage`); a zone that does not
+fit is passed over for the next. The zones left out are returned so
 the caller can name them. Items are ordered as a ``.plan`` file and MAVSDK's importer
 give them back: polygon vertices first (``MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION``,
 param1 = the polygon's vertex count), then circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``,
@@ -38,6 +39,8 @@ from .item import (
 )
 from .safety import FlownRoute
 
+FENCE_ROUNDING = 0.01  # m: fence positions are rounded to 1e-7 degree (<= 1.1 cm)
+
 
 def footprint_gaps(route: FlownRoute, scenario: Scenario) -> np.ndarray:
     """(n,) least plan-view distance (m) of any leg of ``route`` from zone i's footprint
@@ -50,24 +53,10 @@ def footprint_gaps(route: FlownRoute, scenario: Scenario) -> np.ndarray:
 def cylinder_entered(route: FlownRoute, scenario: Scenario, margin: float = 0.0) -> np.ndarray:
     """(n,) bool: whether any leg of ``route`` passes over, under or through zone i's
     footprint (its fence column), or comes within ``margin`` (m, plan view) plus
-    :func:`column_lean` of it."""
+    :data:`FENCE_ROUNDING` of it."""
     if scenario.nfz_count == 0 or len(route.points) < 2:
         return np.zeros(scenario.nfz_count, dtype=bool)
-    return footprint_gaps(route, scenario) < margin + column_lean(route.points, scenario)
-
-
-def column_lean(points: np.ndarray, scenario: Scenario) -> float:
-    """How far (m, plan view) the fence column over a footprint can be from the local
-    vertical at the heights of ``points`` (n, 3, local ENU): the autopilot's column is
-    the geodetic vertical over the footprint's latitudes and longitudes, which leans
-    from local z by about the distance from the origin over the Earth's radius (6 mrad
-    at 40 km: 0.5 m at 80 m up). The largest shift at the points, 10 % + 1 cm more for
-    what a leg between them may add (the shift is smooth, about z x offset / R)."""
-    up = local2geodetic(points, scenario.origin)
-    up[:, 2] -= points[:, 2]  # down the geodetic vertical to about local z = 0
-    ground = geodetic2local(up, scenario.origin)
-    shift = np.linalg.norm(ground[:, :2] - points[:, :2], axis=1)
-    return float(shift.max()) * 1.1 + 0.01
+    return footprint_gaps(route, scenario) < margin + FENCE_ROUNDING
 
 
 class FenceCapacity(Protocol):
@@ -165,7 +154,7 @@ def _zone_fences(scenario: Scenario) -> dict[int, list[dict]]:
 def fence_clearances(fence: list[MissionItem], route: FlownRoute,
                      scenario: Scenario) -> list[tuple[str, float]]:
     """Each exclusion circle's and polygon's least plan-view distance (m) from the legs
-    of ``route``, less :func:`column_lean` (negative: a leg crosses its column), named
+    of ``route``, less :data:`FENCE_ROUNDING` (negative: a leg crosses its column), named
     by its first item: ``("circle at item 6", 0.29)``. Inclusion fences are left alone."""
     circles: list[tuple[int, MissionItem]] = []
     polygons: list[tuple[int, list[MissionItem]]] = []
@@ -184,7 +173,7 @@ def fence_clearances(fence: list[MissionItem], route: FlownRoute,
         return []
 
     def ground(items: list[MissionItem]) -> np.ndarray:
-        where = np.array([[i.lat, i.lon, scenario.origin.alt] for i in items])
+        where = np.array([[i.lat, i.lon, scenario.origin.alt] for i in items]).reshape(-1, 3)
         return geodetic2local(where, scenario.origin)[:, :2]
 
     rings = []
@@ -202,7 +191,7 @@ def fence_clearances(fence: list[MissionItem], route: FlownRoute,
         Prisms.from_polygons(np.arange(nc, nc + npoly), rings, np.zeros(npoly),
                              np.full(npoly, np.inf)))
     gaps = zones.footprint_gap(route.points[:-1], route.points[1:]).min(axis=0)
-    gaps -= column_lean(route.points, scenario)
+    gaps -= FENCE_ROUNDING
     names = [f"circle at item {k}" for k, _ in circles]
     names += [f"polygon at items {k}-{k + len(v) - 1}" for k, v in polygons]
     return list(zip(names, gaps.tolist(), strict=True))
