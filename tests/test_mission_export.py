@@ -155,8 +155,9 @@ def test_a_waypoint_moved_into_a_zone_is_caught_naming_legs_and_zone(irchel):
     hits = {(v.leg, v.nfz) for v in report.violations}
     assert ("seq 2 -> seq 3", 4) in hits and ("seq 3 -> seq 4", 4) in hits
     assert min(v.clearance for v in report.violations) == pytest.approx(-s.nfz_radii[4], abs=0.01)
-    with pytest.raises(UnsafeMissionError, match=r"leg seq \d -> seq \d: clearance -?\d+\.\d+ m"
-                                                 r" to nfz\[\d\], 2 m required") as caught:
+    with pytest.raises(UnsafeMissionError, match=r"leg seq \d -> seq \d: enters nfz\[\d\]"
+                                                 r" \(clearance -\d+\.\d+ m\), 2 m required"
+                       ) as caught:
         ensure_safe(bad, s)
     assert caught.value.exit_code == 4
 
@@ -279,7 +280,7 @@ def test_a_zone_over_the_goal_is_no_obstacle_without_a_landing():
     result = plan(s, landing=False)
     assert result.feasible
     export_mission(result.path, s, ExportSettings(end="loiter"))
-    with pytest.raises(UnsafeMissionError, match=r"\(approach\) -> seq \d+: clearance"):
+    with pytest.raises(UnsafeMissionError, match=r"\(approach\) -> seq \d+: enters"):
         export_mission(result.path, s, ExportSettings(end="land"))
 
 

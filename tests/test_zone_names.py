@@ -229,15 +229,18 @@ def test_check_and_check_flight_name_the_zone_file_zones(monkeypatch):
                   "missions/irchel-airspace.json")
     assert checked.exit_code == 4
     first = checked.stdout.splitlines()[0]
-    assert 'min clearance 0.000 m (nfz[1] "CHE-IRC-001 (Irchel hospital helipad)", leg' \
-        in first
+    assert 'min clearance -17.925 m (nfz[3] "CHE-IRC-003 (Open-air concerts' in first
+    # the leg passes straight through the helipad's cylinder (issue 15: it read 0.000 m)
+    assert ('UNSAFE leg seq 0 -> seq 1: enters nfz[1] "CHE-IRC-001 (Irchel hospital helipad)"'
+            " (clearance -14.380 m), 3.5 m required") in checked.stdout.splitlines()
     assert ('UNSAFE leg seq 0 -> seq 1: clearance 1.835 m to nfz[2] "CHE-IRC-002 (Crane)",'
             " 3.5 m required") in checked.stdout.splitlines()
     flown = run("check-flight", "tests/flightlogs/clean.tlog", "missions/irchel-park.json",
                 "--airspace", "missions/airspace/irchel-ed269.json")
     assert flown.exit_code == 4
     lines = flown.stdout.splitlines()
-    assert any(x.startswith('nfz[9] "CHE-IRC-002 (Crane)": min clearance -11.697 m')
+    # -11.698 m: the deepest point between two 10 Hz samples (issue 15; the samples gave -11.697)
+    assert any(x.startswith('nfz[9] "CHE-IRC-002 (Crane)": min clearance -11.698 m')
                for x in lines)
     assert any(x.startswith("nfz[7]: min clearance") for x in lines)  # the scenario's own
     assert 'UNSAFE track enters nfz[9] "CHE-IRC-002 (Crane)" at t=22.8 s' in flown.stdout

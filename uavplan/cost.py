@@ -423,7 +423,7 @@ class SolidCost:
 
     For segment j and solid i, with c_ij the exact signed clearance of the segment
     (:meth:`uavplan.zones.Cylinders.pair_clearance`: the 3D distance to the solid, minus
-    the depth of its deeper end when it enters), the depth ratio is
+    the depth of its deepest point when it enters), the depth ratio is
     ``max(0, I - c_ij) / (s_i + I)``, I = clearance + planning margin and s_i the
     solid's size (cylinder radius; prism: radius of a disc of its area) — for a sphere
     of radius s_i this is exactly the sphere's ``max(0, 1 - d_ij / R_i)``. Candidate

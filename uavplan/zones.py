@@ -12,9 +12,11 @@ Each shape class defines, once, the exact distance from straight segments to its
 solids as numpy arrays (many segments x many zones; no Python loop over zones or
 segments): :meth:`clearance` is the signed clearance of a segment (the 3D distance
 from the segment to the solid; when the segment enters it, minus the depth of its
-deeper end), and :meth:`footprint_gap` the same in plan view, which the fence export
-needs. :class:`Zones` holds one instance of each in the scenario's order, and every
-consumer — the swarm cost (:mod:`uavplan.cost`), the climb and landing columns
+deepest point, a point's depth being its distance to the solid's boundary — so a
+segment that passes straight through, both ends outside, is negative too), and
+:meth:`footprint_gap` the same in plan view, which the fence export needs.
+:class:`Zones` holds one instance of each in the scenario's order, and every consumer —
+the swarm cost (:mod:`uavplan.cost`), the climb and landing columns
 (:mod:`uavplan.flyable`), the exporter's reduction and flown-leg check, ``check``,
 ``check-flight``, the fence, GeoJSON and the plot — asks it.
 
@@ -28,6 +30,9 @@ to the cap, attained at a part's end or on the cap's rim — for a polygon the
 segment-segment distance to its edges (closed form), for a disc the minimum of a
 convex function of the segment parameter, found by golden-section search to 1e-10 of
 the segment length and reported that much lower, so it never exceeds the truth.
+Depths of the deepest point (``deepest``): closed forms for cylinders and convex
+prisms; for other prisms the exact crossings of the depth's terms (see
+:meth:`Prisms.deepest`), each depth taken at a point of the segment.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ _PAIR_CHUNK = 1 << 20  # segment-zone pairs per block of the sphere distances
 _EDGE_CHUNK = 1 << 21  # (pair, edge) entries per block of the prism distances
 _GOLDEN_STEPS = 52  # golden-section steps: bracket 0.618**52 ~ 1.4e-11 of the segment
 _GOLDEN_SLACK = 1e-10  # of the segment length: reported below the found minimum
+_DEEP_SAMPLES = 9  # depths sampled along a segment before the exact candidates
 _RING = 72  # vertices of a circle's outline (GeoJSON, plot)
 
 
@@ -235,6 +241,93 @@ def _point_ring(p, v, w) -> tuple[np.ndarray, np.ndarray]:
     return inside, np.sqrt(near.min(axis=1))
 
 
+def _roots(qa, qb, qc) -> list[np.ndarray]:
+    """Both roots of qa t^2 + qb t + qc = 0, elementwise (NaN where there is none; the one
+    root of a linear equation where qa = 0), by the cancellation-free form."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = np.sqrt(qb * qb - 4.0 * qa * qc)
+        q = -0.5 * (qb + np.where(qb < 0.0, -disc, disc))
+        return [q / qa, qc / q]
+
+
+def _within(gx: np.ndarray, gy: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every (i, j) with ``gx[i] == gy[j]``, for group numbers gx, gy sorted, in [0, n)."""
+    cx, cy = np.bincount(gx, minlength=n), np.bincount(gy, minlength=n)
+    sx, sy = np.cumsum(cx) - cx, np.cumsum(cy) - cy
+    total = cx * cy
+    g = np.repeat(np.arange(n), total)
+    offset = np.arange(int(total.sum())) - np.repeat(np.cumsum(total) - total, total)
+    return sx[g] + offset // cy[g], sy[g] + offset % cy[g]
+
+
+def _crossings(start, d, above, below, v, ex, ey, edge, vertex, wanted, inward, window,
+               lipschitz) -> tuple[np.ndarray, np.ndarray]:
+    """Parameters t where two of a segment's depth terms cross (see :meth:`Prisms.deepest`):
+    flat (pair, t) arrays, only those with t0 < t < t1 where the terms' common value is
+    above ``best``, at most ``bound`` (``window``: four (P,) arrays) and at most the
+    depth's Lipschitz bound from its samples (``lipschitz``: parameters and depths (P, S),
+    segment lengths (P,): the depth changes by at most the distance moved); at a
+    breakpoint of the depth the depth is that value, so no other can give a depth above
+    ``best``.
+
+    Segments start at ``start`` (P, 2) (prism frame) with steps ``d`` (P, 3); ``above`` and
+    ``below`` (P,) their start's height above the floor and below the ceiling; ``v`` (P, V,
+    2) edge starts with vectors ex, ey; ``edge`` and ``vertex`` (P, V) the edges' lines and
+    the (reflex) vertices taking part; ``wanted`` (P,) the segments to do; ``inward``
+    (P,) +1 for counter-clockwise polygons, -1 for clockwise ones. Lines are terms
+    alpha + beta t (signed distances to the edges' lines, positive inside, and the two
+    heights), vertices squared distances A t^2 + B t + C. Where the depth's nearest
+    point changes from one edge's interior to another's, both signed distances are the
+    depth, so the two are equal (not opposite); a convex vertex is never the nearest
+    point of a point inside, so only reflex vertices are sites."""
+    n = len(start)
+    pe, ke = np.nonzero(edge)
+    length = np.sqrt(ex[pe, ke] ** 2 + ey[pe, ke] ** 2) * inward[pe]
+    nx, ny = -ey[pe, ke] / length, ex[pe, ke] / length
+    ox, oy = start[pe, 0] - v[pe, ke, 0], start[pe, 1] - v[pe, ke, 1]
+    zp = np.flatnonzero(wanted)
+    line_pair = np.concatenate([pe, zp, zp])
+    alpha = np.concatenate([nx * ox + ny * oy, above[zp], below[zp]])
+    beta = np.concatenate([nx * d[pe, 0] + ny * d[pe, 1], d[zp, 2], -d[zp, 2]])
+    order = np.argsort(line_pair, kind="stable")
+    line_pair, alpha, beta = line_pair[order], alpha[order], beta[order]
+    ok = np.isfinite(alpha)  # an infinite ceiling is no term
+    line_pair, alpha, beta = line_pair[ok], alpha[ok], beta[ok]
+    pv, kv = np.nonzero(vertex)
+    ux, uy = start[pv, 0] - v[pv, kv, 0], start[pv, 1] - v[pv, kv, 1]
+    qa = d[pv, 0] ** 2 + d[pv, 1] ** 2
+    qb = 2.0 * (d[pv, 0] * ux + d[pv, 1] * uy)
+    qc = ux * ux + uy * uy
+    t0, t1, best, bound = window
+    pairs, ts = [], []
+
+    at, depth, length = lipschitz
+
+    def add(pair, t, value):
+        keep = np.flatnonzero((t > t0[pair]) & (t < t1[pair]) & (value > best[pair])
+                              & (value <= bound[pair]))
+        pair, t, value = pair[keep], t[keep], value[keep]
+        reach = (depth[pair] + np.abs(t[:, None] - at[pair]) * length[pair, None]).min(axis=1)
+        keep = value <= reach * (1.0 + 1e-9) + 1e-9
+        pairs.append(pair[keep])
+        ts.append(t[keep])
+
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        i, j = _within(line_pair, line_pair, n)
+        i, j = i[i < j], j[i < j]
+        t = (alpha[j] - alpha[i]) / (beta[i] - beta[j])
+        add(line_pair[i], t, alpha[i] + beta[i] * t)
+        i, j = _within(line_pair, pv, n)
+        for t in _roots(beta[i] ** 2 - qa[j], 2.0 * alpha[i] * beta[i] - qb[j],
+                        alpha[i] ** 2 - qc[j]):
+            add(line_pair[i], t, alpha[i] + beta[i] * t)
+        i, j = _within(pv, pv, n)
+        i, j = i[i < j], j[i < j]
+        t = (qc[j] - qc[i]) / (qb[i] - qb[j])
+        add(pv[i], t, np.sqrt(np.maximum((qa[i] * t + qb[i]) * t + qc[i], 0.0)))
+    return np.concatenate(pairs), np.concatenate(ts)
+
+
 def _height_gap(z, floor, ceiling) -> np.ndarray:
     return np.maximum(np.maximum(floor - z, z - ceiling), 0.0)
 
@@ -423,10 +516,43 @@ class Cylinders:
         length = np.sqrt((d * d).sum(axis=1))
         return np.maximum(found - _GOLDEN_SLACK * length - 1e-12, 0.0)
 
+    def deepest(self, a, b, zone) -> np.ndarray:
+        """Depth (P,), m, of the deepest point of segments a->b (P, 3) in cylinders ``zone``:
+        0 when a segment does not enter. Exact: the depth min(r - rho, z - floor,
+        ceiling - z) is concave along a segment (a minimum of concave functions of its
+        parameter), so its maximum over the part between floor and ceiling is at an end of
+        that part, at the plan view's closest approach to the axis (where r - rho peaks) or
+        where two of the three terms cross (closed form); the depth is taken at all of them."""
+        c, r = self.centers[zone], self.radii[zone]
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        d = b - a
+        t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
+        t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+        off = a[:, :2] - c
+        plan_square = np.einsum("ij,ij->i", d[:, :2], d[:, :2])  # rho^2 = A t^2 + B t + C
+        half_b = np.einsum("ij,ij->i", d[:, :2], off)
+        square = np.einsum("ij,ij->i", off, off)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            candidates = [-half_b / plan_square, (lo + hi - 2.0 * a[:, 2]) / (2.0 * d[:, 2])]
+            for alpha, beta in ((a[:, 2] - lo, d[:, 2]), (hi - a[:, 2], -d[:, 2])):
+                # r - rho = alpha + beta t:  rho^2 = (r - alpha - beta t)^2
+                gap = r - alpha
+                candidates += _roots(plan_square - beta * beta, 2.0 * (half_b + beta * gap),
+                                     square - gap * gap)
+        best = np.maximum(self.depth(a, zone), self.depth(b, zone))
+        for t in [t0, t1, *candidates]:
+            t = np.where(np.isfinite(t), np.clip(t, t0, t1), t0)
+            np.maximum(best, self.depth(a + t[:, None] * d, zone), out=best)
+        return np.where(t0 <= t1, best, 0.0)
+
     def pair_clearance(self, a, b, zone) -> np.ndarray:
-        """Signed clearance (P,): distance, minus the deeper end's depth inside."""
-        return self.pair_distance(a, b, zone) - np.maximum(self.depth(a, zone),
-                                                           self.depth(b, zone))
+        """Signed clearance (P,): distance, minus the depth of the deepest point inside."""
+        dist = self.pair_distance(a, b, zone)
+        deep = np.zeros(len(a))
+        i = np.flatnonzero(dist <= 0.0)
+        if len(i):
+            deep[i] = self.deepest(a[i], b[i], zone[i])
+        return dist - deep
 
     def footprint_gap(self, a, b) -> np.ndarray:
         return np.sqrt(segment_squared_distances(a[:, :2], b[:, :2], self.centers)) - self.radii
@@ -546,6 +672,24 @@ class Prisms:
         reach = np.sqrt((v * v).sum(axis=2).max(axis=1))
         return (reach * (1.0 + 1e-12) + 1e-9) ** 2
 
+    @cached_property
+    def _inward(self) -> np.ndarray:
+        """(k,) +1 for counter-clockwise polygons, -1 for clockwise ones."""
+        v, w = self._padded, self._next
+        return np.where((v[..., 0] * w[..., 1] - w[..., 0] * v[..., 1]).sum(axis=1) < 0.0,
+                        -1.0, 1.0)
+
+    @cached_property
+    def _reflex(self) -> np.ndarray:
+        """(k, V) bool: reflex vertices (interior angle above 180 degrees)."""
+        v, w = self._padded, self._next
+        e = w - v
+        count = self.counts[:, None]
+        j = np.arange(self.vertices.shape[1])[None, :]
+        before = np.take_along_axis(e, ((j - 1) % count)[..., None], axis=1)
+        turn = before[..., 0] * e[..., 1] - before[..., 1] * e[..., 0]
+        return (turn * self._inward[:, None] < 0.0) & (j < count)
+
     def _edges(self, zone) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Edge starts and ends (P, V, 2) relative to the centroids (P, 2) of prisms ``zone``."""
         v, w = self._local
@@ -632,11 +776,10 @@ class Prisms:
         return out
 
     def _pair_clearance(self, a, b, zone) -> np.ndarray:
-        """Distance (m) minus the deeper end's depth, with depths only where they may be
-        above 0. An end deeper than 0 is strictly between floor and ceiling and inside the
-        polygon; the segment's part between floor and ceiling then starts at it exactly
-        (the start: parameter 0) or ends at it (the end: parameter 1, exactly when
-        a + (b - a) gives b back in the prism's frame), so the distance is 0."""
+        """Distance (m) minus the depth of the deepest point (:meth:`deepest`), taken only
+        where the segment meets the prism (distance 0), and the end's depth where
+        a + (b - a) does not give b back in the prism's frame (the part between floor and
+        ceiling may then end a rounding short of an end inside)."""
         dist = self.pair_distance(a, b, zone)
         cen = self._centroids[zone]
         start, end = a[:, :2] - cen, b[:, :2] - cen
@@ -645,11 +788,128 @@ class Prisms:
         deep = np.zeros(len(a))
         i = np.flatnonzero(meets)
         if len(i):
-            deep[i] = self.depth(a[i], zone[i])
-        i = np.flatnonzero(meets | ~back)
+            deep[i] = self.deepest(a[i], b[i], zone[i])
+        i = np.flatnonzero(~meets & ~back)
         if len(i):
-            deep[i] = np.maximum(deep[i], self.depth(b[i], zone[i]))
+            deep[i] = self.depth(b[i], zone[i])
         return dist - deep
+
+    def deepest(self, a, b, zone) -> np.ndarray:
+        """Depth (P,), m, of the deepest point of segments a->b (P, 3) in prisms ``zone``
+        (:meth:`depth`: the distance to the solid's boundary; 0 when a segment does not
+        enter), convex or not.
+
+        Along a segment the depth is the least of convex functions of its parameter (the
+        plan-view distances to the edges) and two linear ones (the heights above the floor
+        and below the ceiling), so its maximum is at an end of the part between floor and
+        ceiling or where two of them cross: for each edge the distance is that to its
+        line or to one of its ends, and those crossings have closed forms (linear, or a
+        quadratic between a line and a vertex). Only edges within an upper bound of the
+        depth (at each point no farther than every edge's farther end distance) of the
+        segment can be nearest anywhere on it, so only their crossings are candidates, and
+        only those whose value exceeds the depth found at nine samples; the depth is taken
+        at each surviving candidate and the best kept."""
+        out = np.zeros(len(a))
+        convex = self._convex[zone]
+        i = np.flatnonzero(convex)
+        for part in _chunks(len(i), (self.vertices.shape[1] + 2) ** 2):
+            out[i[part]] = self._deepest_convex(a[i[part]], b[i[part]], zone[i[part]])
+        i = np.flatnonzero(~convex)
+        for part in _chunks(len(i), 4 * self.vertices.shape[1]):
+            out[i[part]] = self._deepest(a[i[part]], b[i[part]], zone[i[part]])
+        return out
+
+    @cached_property
+    def _convex(self) -> np.ndarray:
+        """(k,) bool: convex polygons (no reflex vertex)."""
+        return ~self._reflex.any(axis=1)
+
+    def _deepest_convex(self, a, b, zone) -> np.ndarray:
+        """:meth:`deepest` for convex prisms, in closed form: inside, the depth is the least
+        of the signed distances to the edges' lines and the two heights, all linear in the
+        segment parameter t, so its maximum over [t0, t1] (the part between floor and
+        ceiling) is a linear programme in one variable. By its duality the maximum is the
+        least of: each rising term at t1, each falling term at t0, each constant term, and
+        the value where each rising term meets each falling one."""
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        d = b - a
+        t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
+        t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+        v, w, cen = self._edges(zone)
+        ex, ey = w[..., 0] - v[..., 0], w[..., 1] - v[..., 1]
+        length = np.sqrt(ex * ex + ey * ey)
+        real = length > 0.0
+        scale = np.where(real, length, 1.0) * self._inward[zone, None]
+        nx, ny = -ey / scale, ex / scale
+        ox = (a[:, 0] - cen[:, 0])[:, None] - v[..., 0]
+        oy = (a[:, 1] - cen[:, 1])[:, None] - v[..., 1]
+        alpha = np.column_stack([np.where(real, nx * ox + ny * oy, np.inf), a[:, 2] - lo,
+                                 hi - a[:, 2]])
+        beta = np.column_stack([np.where(real, nx * d[:, 0, None] + ny * d[:, 1, None], 0.0),
+                                d[:, 2], -d[:, 2]])
+        beta = np.where(np.isfinite(alpha), beta, 0.0)  # no ceiling, padding: no term
+        rising, falling = beta > 0.0, beta < 0.0
+        with np.errstate(invalid="ignore"):
+            best = np.min(np.where(rising, alpha + beta * t1[:, None],
+                                   np.where(falling, alpha + beta * t0[:, None], alpha)), axis=1)
+            ai, bi = alpha[:, :, None], beta[:, :, None]
+            aj, bj = alpha[:, None, :], beta[:, None, :]
+            meet = ai + bi * ((aj - ai) / np.where(rising[:, :, None] & falling[:, None, :],
+                                                   bi - bj, np.inf))
+        meet = np.where(rising[:, :, None] & falling[:, None, :], meet, np.inf)
+        best = np.minimum(best, meet.min(axis=(1, 2)))
+        return np.where(t0 <= t1, np.maximum(best, 0.0), 0.0)
+
+    def _deepest(self, a, b, zone) -> np.ndarray:
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        d = b - a
+        t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
+        t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+        enters = t0 <= t1
+        t1 = np.where(enters, t1, t0)
+        samples = t0[:, None] + (t1 - t0)[:, None] * np.linspace(0.0, 1.0, _DEEP_SAMPLES)
+        sampled = self._depth_at(a, d, zone, samples)
+        best = sampled.max(axis=1)
+        best = np.maximum(best, np.maximum(self.depth(a, zone), self.depth(b, zone)))
+        v, w, cen = self._edges(zone)
+        start = a[:, :2] - cen
+        p, q = start + t0[:, None] * d[:, :2], start + t1[:, None] * d[:, :2]
+        ex, ey = w[..., 0] - v[..., 0], w[..., 1] - v[..., 1]
+        edge_square = ex * ex + ey * ey
+        real = edge_square > 0.0
+        edge_square = np.where(real, edge_square, np.inf)
+        far = np.maximum(_clamped_square(p[:, 0, None] - v[..., 0], p[:, 1, None] - v[..., 1],
+                                         ex, ey, edge_square),
+                         _clamped_square(q[:, 0, None] - v[..., 0], q[:, 1, None] - v[..., 1],
+                                         ex, ey, edge_square))
+        bound = np.sqrt(np.where(real, far, np.inf).min(axis=1))
+        with np.errstate(divide="ignore", invalid="ignore"):  # where the heights are equal
+            level = (lo + hi - 2.0 * a[:, 2]) / (2.0 * d[:, 2])
+        level = np.where(np.isfinite(level), np.clip(level, t0, t1), t0)
+        height = np.max([np.minimum(a[:, 2] + t * d[:, 2] - lo, hi - a[:, 2] - t * d[:, 2])
+                         for t in (t0, t1, level)], axis=0)
+        bound = np.minimum(bound, height) * (1.0 + 1e-9) + 1e-9
+        flat = np.zeros(p.shape[:1] + (1, 1))
+        near = segment_segment_distance(
+            np.concatenate([p, flat[:, 0]], axis=1)[:, None],
+            np.concatenate([q, flat[:, 0]], axis=1)[:, None],
+            np.concatenate([v, np.broadcast_to(flat, v.shape[:2] + (1,))], axis=2),
+            np.concatenate([w, np.broadcast_to(flat, w.shape[:2] + (1,))], axis=2))
+        edge = real & (near <= bound[:, None]) & (enters & (best < bound))[:, None]
+        vertex = (edge | np.roll(edge, 1, axis=1)) & self._reflex[zone]
+        pair, t = _crossings(start, d, a[:, 2] - lo, hi - a[:, 2], v, ex, ey, edge, vertex,
+                             enters & (best < bound), self._inward[zone],
+                             (t0, t1, best, bound), (samples, sampled, np.sqrt((d * d).sum(1))))
+        if len(pair):
+            found = self._depth_at(a[pair], d[pair], zone[pair], t[:, None])[:, 0]
+            np.maximum.at(best, pair, found)
+        return np.where(enters, best, 0.0)
+
+    def _depth_at(self, a, d, zone, t) -> np.ndarray:
+        """Depths (P, S) of points a + t d at parameters ``t`` (P, S) of segments a->a+d."""
+        n, k = t.shape
+        points = (a[:, None] + t[..., None] * d[:, None]).reshape(-1, 3)
+        return self.depth(points, np.repeat(zone, k)).reshape(n, k)
 
     def clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         n, k = len(a), len(self.counts)

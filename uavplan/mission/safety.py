@@ -227,10 +227,11 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
         clearance = gap[np.arange(n_legs), nearest]
         for k, zone in zip(*np.nonzero(gap < scenario.clearance - CLEARANCE_SLACK), strict=True):
             found = float(gap[k, zone])
+            what = (f"enters {scenario.zone_label(zone)} (clearance {found:.3f} m)" if found < 0
+                    else f"clearance {found:.3f} m to {scenario.zone_label(zone)}")
             violations.append(LegViolation(
                 leg=route.leg_name(k), nfz=int(zone), clearance=found,
-                message=f"leg {route.leg_name(k)}: clearance {found:.3f} m to"
-                        f" {scenario.zone_label(zone)}, {scenario.clearance:g} m required",
+                message=f"leg {route.leg_name(k)}: {what}, {scenario.clearance:g} m required",
             ))
     low, high = scenario.bounds_min - BOUNDS_SLACK, scenario.bounds_max + BOUNDS_SLACK
     for k in np.nonzero(route.airborne)[0]:
