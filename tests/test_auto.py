@@ -58,6 +58,14 @@ def test_no_planar_path_is_said_to_exist_none(write_scene):
     run = CliRunner().invoke(main, ["plan", str(write_scene(walled_scene())), "-q"])
     assert run.exit_code == 3
     assert "no feasible path exists in the plane" in run.stderr
+    # with a mission file the track margin joins the clearance, and the message says so
+    # (issue 15: it called 2.5 m "the 2.5 m clearance")
+    out = write_scene(walled_scene()).with_name("m.plan")
+    run = CliRunner().invoke(main, ["plan", str(write_scene(walled_scene())), "-q", "-o",
+                                    str(out)])
+    assert run.exit_code == 3
+    assert "inflated by the required 2.5 m + 2 cm rounding margin" in run.stderr
+    assert "the required 2.5 m is 1 m clearance + 1.5 m track margin" in run.stderr
 
 
 def test_3d_without_an_exact_route_takes_the_lattice_route(monkeypatch):
@@ -85,7 +93,7 @@ def test_3d_without_exact_or_lattice_route_falls_back_to_npso_restarts(monkeypat
     assert result.curve.startswith("npso-restart-")
 
 
-def test_3d_wall_says_start_and_goal_are_apart(monkeypatch):
+def test_3d_wall_says_no_path_was_found_not_that_none_exists(monkeypatch):
     monkeypatch.setattr(auto, "FALLBACK_RESTARTS", 1)  # one n-PSO try only
     wall = [{"center": [x, 50, z], "radius": 8} for x in range(0, 101, 10)
             for z in range(0, 41, 10)]
@@ -93,7 +101,9 @@ def test_3d_wall_says_start_and_goal_are_apart(monkeypatch):
                              planner={"particles": 10, "iterations": 5, "seed": 1}))
     result = plan(s, climb=False, landing=False)
     assert not result.feasible
-    assert "start and goal lie in separate free regions" in result.reason
+    # the lattice proves nothing (a gap finer than its cells may hold a path): "found"
+    assert result.reason.startswith("no feasible path found (a ")
+    assert "exists" not in result.reason and "separate free regions" not in result.reason
 
 
 @pytest.mark.parametrize("algorithm", ["npso", "auto"])

@@ -24,6 +24,7 @@ from uavplan.cli import main
 from uavplan.flyable import BlockedColumnError
 from uavplan.mission.build import ExportSettings
 from uavplan.mission.export import export_mission
+from uavplan.mission.tracking import TRACK_MARGINS
 
 ORIGIN = {"lat": 47.397742, "lon": 8.545594, "alt": 488.0}
 
@@ -108,7 +109,9 @@ def test_feasible_plans_export_check_and_clear_every_zone(data, end, suffix):
         check = CliRunner().invoke(main, ["check", str(out), str(scene_file)])
         assert check.exit_code == 0, check.output
         legs = file_legs(out, suffix, data["origin"])
-    assert _independent_clearance(legs, data) >= data["clearance"]
+    # What plan -o promises: the legs clear every zone by the clearance + the default
+    # firmware's (ArduPilot's) track margin, so that the flown track keeps the clearance.
+    assert _independent_clearance(legs, data) >= data["clearance"] + TRACK_MARGINS["ardupilot"]
     airborne = legs[1:-1] if end == "land" else legs[1:]  # not the ground points
     bounds = data["bounds"]
     assert np.all(airborne >= np.array(bounds["min"]) - 0.011)

@@ -216,8 +216,8 @@ def _inside(scenario, path: np.ndarray) -> bool:
 
 def _planar_reason(scenario) -> str:
     """Why a planar scenario has no path (the exact graph found none)."""
-    return ("no feasible path exists in the plane: the zones, inflated by the"
-            f" {scenario.clearance:g} m clearance + 2 cm rounding margin, wall the start off"
+    return ("no feasible path exists in the plane: the zones, inflated by the required"
+            f" {scenario.clearance:g} m + 2 cm rounding margin, wall the start off"
             " from the goal within the bounds (exact tangent-graph search)")
 
 

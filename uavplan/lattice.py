@@ -4,12 +4,16 @@ holds a route (:mod:`uavplan.auto`).
 Nodes are the points of a regular grid over the bounds (about :data:`NODES` of them)
 outside every zone inflated by the clearance + margin, plus start and goal; edges join
 the 26 neighbours of each node (and start and goal to the nodes within two cells)
-when the straight segment clears every inflated zone (exact segment distances, tested
-only where an end is within a cell diagonal of a zone: elsewhere it cannot touch one).
+when the straight segment clears every inflated zone. The zones are the exact solids
+(:class:`uavplan.zones.Zones`): spheres directly, cylinders and prisms by their exact
+point and segment clearances wherever their bounding spheres come within reach
+(elsewhere they cannot); a segment is tested only where an end is within a cell
+diagonal of a zone (elsewhere it cannot touch one).
 Dijkstra (:func:`scipy.sparse.csgraph.dijkstra`) finds the shortest lattice path, which
 is then pulled taut (each vertex joined to the farthest later one it sees).
-Without a path, the sizes of the free regions start and goal reach tell whether the
-start or the goal is boxed in.
+Without a path, the sizes of the free regions start and goal reach are reported: a
+hint, not a proof (a gap narrower than a cell may hold a path), so the reason says
+"no feasible path found", never that none exists.
 """
 
 from __future__ import annotations
@@ -44,10 +48,9 @@ def lattice_route(scenario, inflate: float, nodes: int = NODES) -> LatticeRoute:
     counts = np.where(live, np.maximum(np.ceil(extent / h).astype(int) + 1, 2), 1)
     axes = [np.linspace(low[k], high[k], counts[k]) for k in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    centers = scenario.nfz_centers
-    reach = scenario.nfz_radii + scenario.clearance + inflate
+    obstacles = _Obstacles.of(scenario, scenario.clearance + inflate)
     cell = float(np.sqrt(((extent / np.maximum(counts - 1, 1)) ** 2).sum()))
-    gap = _gaps(grid, centers, reach)
+    gap = obstacles.gaps(grid, cell)
     free = gap > 0
     near = gap < cell
     index = -np.ones(len(grid), dtype=np.intp)
@@ -75,7 +78,7 @@ def lattice_route(scenario, inflate: float, nodes: int = NODES) -> LatticeRoute:
     b = np.concatenate(b_list)
     check = near[a] | near[b]
     keep = np.ones(len(a), bool)
-    keep[check] = _clear(points[a[check]], points[b[check]], centers, reach)
+    keep[check] = obstacles.clear(points[a[check]], points[b[check]])
     a, b = a[keep], b[keep]
     weight = np.maximum(np.linalg.norm(points[b] - points[a], axis=1), 1e-12)
     graph = coo_matrix((weight, (a, b)), shape=(n, n)).tocsr()
@@ -88,19 +91,21 @@ def lattice_route(scenario, inflate: float, nodes: int = NODES) -> LatticeRoute:
     while chain[-1] != start:
         chain.append(int(pred[chain[-1]]))
     path = points[chain[::-1]]
-    return LatticeRoute(_taut(path, centers, reach), cell, "")
+    return LatticeRoute(_taut(path, obstacles), cell, "")
 
 
 def _why(from_start: int, from_goal: int, free: int, cell: float) -> str:
+    """A lattice without a path proves nothing (a gap finer than a cell may hold one): the
+    reason says what was searched and how far start and goal got."""
     if from_start < 0.1 * free <= from_goal:
-        where = "the start is boxed in"
+        where = "; the start may be boxed in"
     elif from_goal < 0.1 * free <= from_start:
-        where = "the goal is boxed in (e.g. unreachable under the zones below the ceiling)"
+        where = "; the goal may be boxed in (e.g. unreachable under the zones below the ceiling)"
     else:
-        where = "start and goal lie in separate free regions"
-    return (f"no feasible path found: {where} (a {cell:.2g} m lattice search reached"
+        where = ""
+    return (f"no feasible path found (a {cell:.2g} m lattice search reached"
             f" {from_start - 1} of {free - 2} free points from the start,"
-            f" {from_goal - 1} from the goal)")
+            f" {from_goal - 1} from the goal{where})")
 
 
 def _forward_offsets() -> list[tuple[int, int, int]]:
@@ -113,38 +118,81 @@ def _forward_offsets() -> list[tuple[int, int, int]]:
     return out
 
 
-def _gaps(points, centers, reach) -> np.ndarray:
-    """Distance (N,) from each point to the nearest inflated zone surface (inf if none)."""
-    out = np.full(len(points), np.inf)
-    if len(reach) == 0:
+@dataclass(frozen=True, eq=False)
+class _Obstacles:
+    """The scenario's zones inflated by ``need`` m: bounding spheres (``centers``, ``reach``
+    = radius + need; the spheres themselves for spheres) to prune, the exact solids
+    (``zones``) to decide. ``solid`` (n,) marks the cylinders and prisms and ``slot`` gives
+    each zone's place in its shape's arrays."""
+
+    zones: object
+    need: float
+    centers: np.ndarray
+    reach: np.ndarray
+    solid: np.ndarray
+    slot: np.ndarray
+
+    @classmethod
+    def of(cls, scenario, need: float) -> _Obstacles:
+        zones = scenario.zones
+        solid = zones.kind != "sphere"
+        slot = np.zeros(zones.count, np.intp)
+        for shape in zones.shapes:
+            slot[shape.index] = np.arange(len(shape.index))
+        return cls(zones, need, scenario.nfz_centers, scenario.nfz_radii + need, solid, slot)
+
+    def _exact(self, a, b, zone) -> np.ndarray:
+        """Exact signed clearance (P,) minus ``need`` of segments a->b to solids ``zone``."""
+        out = np.empty(len(a))
+        for shape in (self.zones.cylinders, self.zones.prisms):
+            mine = np.flatnonzero(self.zones.kind[zone] == shape.kind)
+            if len(mine):
+                out[mine] = shape.pair_clearance(a[mine], b[mine], self.slot[zone[mine]]
+                                                 ) - self.need
         return out
-    rows = max(1, (1 << 21) // len(reach))
-    for first in range(0, len(points), rows):
-        part = points[first:first + rows]
-        d = np.sqrt(((part[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)) - reach
-        out[first:first + rows] = d.min(axis=1)
-    return out
+
+    def gaps(self, points, cell: float) -> np.ndarray:
+        """Distance (N,) from each point to the nearest inflated zone (inf if none): exact
+        where it is below ``cell``, at least ``cell`` elsewhere."""
+        out = np.full(len(points), np.inf)
+        if len(self.reach) == 0:
+            return out
+        rows = max(1, (1 << 21) // len(self.reach))
+        for first in range(0, len(points), rows):
+            part = points[first:first + rows]
+            d = np.sqrt(((part[:, None, :] - self.centers[None, :, :]) ** 2).sum(axis=2)
+                        ) - self.reach
+            i, zone = np.nonzero((d < cell) & self.solid[None, :])
+            if len(i):
+                d[i, zone] = self._exact(part[i], part[i], zone)
+            out[first:first + rows] = d.min(axis=1)
+        return out
+
+    def clear(self, a, b) -> np.ndarray:
+        """Whether each segment a->b (E, 3) clears every inflated zone (exactly)."""
+        if len(self.reach) == 0 or len(a) == 0:
+            return np.ones(len(a), bool)
+        out = np.empty(len(a), bool)
+        rows = max(1, (1 << 20) // len(self.reach))
+        for first in range(0, len(a), rows):
+            pa, pb = a[first:first + rows], b[first:first + rows]
+            touch = segment_squared_distances(pa, pb, self.centers) <= self.reach**2
+            blocked = (touch & ~self.solid[None, :]).any(axis=1)
+            i, zone = np.nonzero(touch & self.solid[None, :] & ~blocked[:, None])
+            if len(i):
+                hit = self._exact(pa[i], pb[i], zone) <= 0.0
+                blocked[i[hit]] = True
+            out[first:first + rows] = ~blocked
+        return out
 
 
-def _clear(a, b, centers, reach) -> np.ndarray:
-    """Whether each segment a->b (E, 3) clears every inflated zone."""
-    if len(reach) == 0 or len(a) == 0:
-        return np.ones(len(a), bool)
-    out = np.empty(len(a), bool)
-    rows = max(1, (1 << 20) // len(reach))
-    for first in range(0, len(a), rows):
-        d2 = segment_squared_distances(a[first:first + rows], b[first:first + rows], centers)
-        out[first:first + rows] = np.all(d2 > reach**2, axis=1)
-    return out
-
-
-def _taut(path, centers, reach) -> np.ndarray:
+def _taut(path, obstacles: _Obstacles) -> np.ndarray:
     """The lattice path pulled taut: from each kept vertex to the farthest one it sees."""
     kept = [0]
     while kept[-1] < len(path) - 1:
         i = kept[-1]
         later = np.arange(i + 1, len(path))
-        ok = _clear(np.repeat(path[i:i + 1], len(later), axis=0), path[later], centers, reach)
+        ok = obstacles.clear(np.repeat(path[i:i + 1], len(later), axis=0), path[later])
         blocked = np.flatnonzero(~ok)
         last = later[-1] if len(blocked) == 0 else later[max(blocked[0] - 1, 0)]
         kept.append(int(max(last, i + 1)))

@@ -155,7 +155,11 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     if not quiet:
         click.echo(summary(result))
     if not result.feasible and result.reason:
-        raise NoFeasiblePathError(f"{scenario}: {result.reason}")
+        required = result.scenario.clearance
+        made_of = (f"; the required {required:g} m is {required - margin:g} m clearance +"
+                   f" {margin:g} m track margin" if margin and f" {required:g} m " in
+                   result.reason else "")
+        raise NoFeasiblePathError(f"{scenario}: {result.reason}{made_of}")
     if not result.feasible:
         raise NoFeasiblePathError(
             f"{scenario}: no feasible path found by {result.algorithm} (seed {result.seed}):"
