@@ -18,7 +18,9 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
 3. 10,000 spheres in a 400 m x 400 m x 80 m scene (radius 0.5-2 m, clearance 1 m),
    10,000 tiny ones (2-10 cm, clearance 0.5 m), and 10,000 tiny ones packed into a
    20 m cube on the straight line: default settings, goal <= 10 s on one core; the
-   mission export (reduction and flown-leg check) is timed too.
+   mission export (reduction and flown-leg check) is timed too; and a planar 400 m square
+   of 10,000 tiny spheres whose clearance + track margin closes every gap: exit 3, proven
+   (goal <= 5 s).
 4. Issue 11's airspace goal: a 10 km x 10 km x 150 m scene with 1,000 polygon prisms
    (32 vertices) and 1,000 vertical cylinders (radius 10-50 m, ground to 20-250 m,
    clearance 5 m): default settings (goal <= 5 s on one core, feasible), n-PSO 100 x 100
@@ -122,6 +124,12 @@ def main() -> None:
     print("10,000 NFZ in 400 m x 400 m x 80 m, default settings (auto)")
     for kind in DENSE_KINDS:
         _row(kind, dense_scene(kind), export=True)
+    scene = walled_tiny_scene()
+    began = time.perf_counter()
+    walled = plan(scene, climb=False, landing=False)
+    print(f"  walled     {time.perf_counter() - began:7.3f} s  planar, 10,000 tiny spheres,"
+          f" clearance 2 m + 1.5 m track margin closing every gap (goal <= 5 s, proven):"
+          f" exit 3 {'proven' if 'exists' in walled.reason else 'UNPROVEN'}")
     print("airspace: 10 km x 10 km x 150 m, 1,000 prisms (32 vertices) + 1,000 cylinders")
     scene = airspace_scene()
     print(f"  straight line {np.linalg.norm(scene.goal - scene.start):.1f} m (no path is shorter)")
@@ -215,6 +223,26 @@ def airspace_scene(count: int = 1000, seed: int = 7, solids: bool = True) -> Sce
         "bounds": {"min": [0, 0, 0], "max": [side, side, height]},
         "start": start.tolist(), "goal": goal.tolist(), "nfz": nfz, "clearance": 5.0,
     }, source=f"<airspace-{2 * count}>")
+
+
+def walled_tiny_scene(count: int = 10_000, seed: int = 3) -> Scenario:
+    """Issue 15: a planar 400 m square of ``count`` spheres of 2-10 cm, 2 m clearance + the
+    1.5 m track margin (ArduPilot's): the inflated discs (about 4 m apart) close every
+    gap, so no path exists; none within 8 m of start and goal."""
+    from uavplan.mission.tracking import with_track_margin
+
+    rng = np.random.default_rng(seed)
+    centers = np.column_stack([rng.uniform(0, 400, count), rng.uniform(0, 400, count),
+                               np.full(count, 40.0)])
+    radii = rng.uniform(0.02, 0.10, count)
+    far = ((np.hypot(centers[:, 0] - 5, centers[:, 1] - 5) > 8)
+           & (np.hypot(centers[:, 0] - 395, centers[:, 1] - 395) > 8))
+    data = {"name": "walled tiny", "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+            "bounds": {"min": [0, 0, 40], "max": [400, 400, 40]}, "start": [5, 5, 40],
+            "goal": [395, 395, 40], "clearance": 2.0,
+            "nfz": [{"center": c.tolist(), "radius": float(r)}
+                    for c, r in zip(centers[far], radii[far], strict=True)]}
+    return with_track_margin(parse_scenario(data), 1.5)
 
 
 def city_scene(altitude: float, seed: int = 4) -> Scenario:

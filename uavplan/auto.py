@@ -31,8 +31,10 @@
 
 A planar scenario whose zones are spheres, cylinders and small prisms has no path at
 all when the proven search finds none (the obstacles are exact there): the result then
-says so in ``reason``. With large prisms (covered, so conservative) n-PSO restarts try
-next.
+says so in ``reason``. When the search gives up unproven (too many discs, or large
+prisms), the inflated zones are tested for a wall between start and goal
+(:func:`uavplan.planning.barrier.walls_off`, a grid of wholly covered cells): that too
+is a proof. Otherwise n-PSO restarts try next.
 """
 
 from __future__ import annotations
@@ -116,6 +118,10 @@ def plan_auto(scenario, progress=None):
                                   slope=slope, budget=budget).points)
     none_exists = (scenario.planar and straight.points is None and straight.proven
                    and not columns.covered)
+    if best is None and scenario.planar and not none_exists:  # the search gave up: a proof?
+        from .planning.barrier import walls_off
+
+        none_exists = walls_off(scenario, need)
     if best is None and none_exists:
         reason = _planar_reason(scenario)
     if best is None and not scenario.planar:  # no route (or none passed the check)
