@@ -1,1 +1,1 @@
-"""Planning: routes, the swarm, the lattice and the proofs that no path exists."""
+"""From a scenario to a path: the default pipeline, its solvers, the swarms."""

@@ -1,11 +1,11 @@
 """A 3D lattice route: the auto pipeline's fallback when no plane through start and goal
-holds a route (:mod:`uavplan.auto`).
+holds a route (:mod:`uavplan.planning.auto`).
 
 Nodes are the points of a regular grid over the bounds (about :data:`NODES` of them)
 outside every zone inflated by the clearance + margin, plus start and goal; edges join
 the 26 neighbours of each node (and start and goal to the nodes within two cells)
 when the straight segment clears every inflated zone. The zones are the exact solids
-(:class:`uavplan.zones.Zones`): spheres directly, cylinders and prisms by their exact
+(:class:`uavplan.world.zones.Zones`): spheres directly, cylinders and prisms by their exact
 point and segment clearances wherever their bounding spheres come within reach
 (elsewhere they cannot); a segment is tested only where an end is within a cell
 diagonal of a zone (elsewhere it cannot touch one).
@@ -18,7 +18,6 @@ hint, not a proof (a gap narrower than a cell may hold a path), so the reason sa
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -198,9 +197,3 @@ def _taut(path, obstacles: _Obstacles) -> np.ndarray:
         kept.append(int(max(last, i + 1)))
     return path[kept]
 
-
-def lattice_cells(scenario, nodes: int = NODES) -> float:
-    """The lattice's cell diagonal (m) for ``scenario``: the finest gap it can thread."""
-    extent = np.maximum(scenario.bounds_max - scenario.bounds_min, 0.0)
-    live = extent > 0
-    return math.sqrt(3.0) * (float(np.prod(extent[live])) / nodes) ** (1 / max(int(live.sum()), 1))
