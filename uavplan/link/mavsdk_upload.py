@@ -2,8 +2,12 @@
 
 Same interface as :class:`uavplan.link.protocol.MissionProtocol`, so the caller
 applies the same autopilot conventions and the same verification. MAVSDK runs the
-mission protocol itself; this module only waits for it within the deadline and
-maps its results onto uavplan's errors.
+mission protocol itself; this module waits for it within the deadline. A transfer
+MAVSDK does not finish (on a lossy link it resends a few times on fixed timeouts, then
+reports TIMEOUT or PROTOCOL_ERROR, also when the vehicle aborted) is done again by
+uavplan's own protocol over the same MAVSDK connection
+(:mod:`uavplan.link.direct_link`), and :attr:`MavsdkMissions.fallbacks` says so;
+its outcome, the vehicle's NACK included, is the answer.
 """
 
 from __future__ import annotations
@@ -37,7 +41,9 @@ from ..mission.item import (
 )
 from .connection import VEHICLE_WAIT
 from .deadline import Deadline
-from .protocol import KIND, MAX_RETRIES, STEP_TIMEOUT, Progress, result_name
+from .direct_link import DirectLink
+from .protocol import KIND, RETRIES, LinkStats, MissionProtocol, Progress, result_name
+from .roundtrip import DEFAULT
 from .url import LinkUrl
 
 MAV_STATE_BOOT = 1
@@ -48,6 +54,7 @@ LINK_FAILURES = {
     MissionRawResult.TIMEOUT, MissionRawResult.NO_SYSTEM, MissionRawResult.BUSY,
     MissionRawResult.TRANSFER_CANCELLED,
 }
+MAVSDK_SHARE = 0.5  # of the time left: MAVSDK's transfer gets this, uavplan's fallback the rest
 AUTOPILOT_NAMES = {Autopilot.ARDUPILOT: "ardupilot", Autopilot.PX4: "px4"}
 
 
@@ -77,9 +84,17 @@ class MavsdkMissions:
             self.autopilot = AUTOPILOT_NAMES.get(system.autopilot_type(), "generic")
             self._target = (system.get_system_id(), 1)  # the autopilot component
             self._raw = MissionRaw(system)
+            self._own = MissionProtocol(DirectLink(self._direct, self._target, self.autopilot,
+                                                   deadline))
+            self.fallbacks: list[str] = []  # "fence upload: TIMEOUT", one per fallback
         except BaseException:
             self._mavsdk.destroy()
             raise
+
+    @property
+    def stats(self) -> LinkStats:
+        """Messages uavplan's fallback protocol sent (MAVSDK's own are not counted)."""
+        return self._own.stats
 
     def _wait_booted(self, left: float, wait: float) -> None:
         """Wait until the autopilot's HEARTBEAT leaves ``MAV_STATE_BOOT`` (see
@@ -125,9 +140,9 @@ class MavsdkMissions:
         )
         subscription = self._direct.subscribe_message("MISSION_ACK", ack)
         try:
-            for _attempt in range(MAX_RETRIES + 1):
+            for _attempt in range(RETRIES + 1):
                 self._direct.send_message(request)
-                if answered.wait(min(STEP_TIMEOUT, max(self.deadline.remaining(), 0.0))):
+                if answered.wait(min(DEFAULT, max(self.deadline.remaining(), 0.0))):
                     break
             else:
                 raise LinkTimeoutError(
@@ -157,9 +172,14 @@ class MavsdkMissions:
             raw.current for raw in raw_items
         ):
             raw_items[0].current = 1  # MAVSDK refuses a mission without one (CURRENT_INVALID)
+        what = f"{KIND[mission_type]} upload"
         result, _ = self._wait(lambda done: start(raw_items, lambda r, _ud: done(r, None)),
-                               self._raw.cancel_mission_upload, f"{KIND[mission_type]} upload")
-        self._check(result, f"{KIND[mission_type]} upload")
+                               self._raw.cancel_mission_upload, what)
+        if result != MissionRawResult.SUCCESS and not self.deadline.expired():
+            self._fall_back(what, result)
+            self._own.upload(items, mission_type, first_index, progress)
+            return
+        self._check(result, what)
         if progress is not None:
             progress(len(items), len(items))
 
@@ -176,17 +196,29 @@ class MavsdkMissions:
         )
         if result == MissionRawResult.NO_MISSION_AVAILABLE:
             return []
-        self._check(result, f"{KIND[mission_type]} download")
+        what = f"{KIND[mission_type]} download"
+        if result != MissionRawResult.SUCCESS and not self.deadline.expired():
+            self._fall_back(what, result)
+            return self._own.download(mission_type, progress)
+        self._check(result, what)
         items = [MissionItem.from_attributes(raw) for raw in raw_items]
         if progress is not None:
             progress(len(items), len(items))
         return items
 
+    def _fall_back(self, what: str, result: MissionRawResult) -> None:
+        """Note that uavplan's protocol does ``what`` after MAVSDK's ``result``; forget
+        what the vehicle said to MAVSDK's transfer."""
+        self.fallbacks.append(f"{what}: MAVSDK {result.name}")
+        self._own.link.drain()
+
     def _wait(
         self, start: Callable[[Callable[[Any, Any], None]], None],
         cancel: Callable[[], Any], what: str,
     ) -> tuple[MissionRawResult, Any]:
-        """Run an async MissionRaw call; cancel it if the deadline passes first."""
+        """Run an async MissionRaw call. Cancel it if the deadline passes first (an
+        error), or if it is not done within half the time left (TIMEOUT, so that
+        uavplan's protocol gets the other half)."""
         finished = threading.Event()
         outcome: list[tuple[MissionRawResult, Any]] = []
 
@@ -195,10 +227,12 @@ class MavsdkMissions:
             finished.set()
 
         start(done)
-        if not finished.wait(self.deadline.remaining()):
+        if not finished.wait(self.deadline.remaining() * MAVSDK_SHARE):
             with contextlib.suppress(MavsdkError):  # the transfer may be gone already
                 cancel()
-            raise LinkTimeoutError(f"link timeout: MAVSDK {what} did not finish in time")
+            if self.deadline.expired():
+                raise LinkTimeoutError(f"link timeout: MAVSDK {what} did not finish in time")
+            return MissionRawResult.TIMEOUT, None
         return outcome[0]
 
     @staticmethod
@@ -210,6 +244,7 @@ class MavsdkMissions:
         raise VehicleRejectedError(f"vehicle rejected the {what} (MAVSDK {result.name})")
 
     def close(self) -> None:
+        self._own.link.close()
         self._mavsdk.destroy()
 
 

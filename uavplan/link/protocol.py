@@ -1,17 +1,33 @@
 """The MAVLink mission protocol, ground side: upload, download and clear.
 
 Follows https://mavlink.io/en/services/mission.html for each ``mission_type``
-(mission, fence, rally). Timeouts and retries are the spec's: 1.5 s for the first
-answer of a transfer (resent at most 5 times), 250 ms per item on download (at most 5
-re-requests); on upload the vehicle drives the re-requests, so two silent 1.5 s
-periods mean it gave up. A transfer that fails is cancelled with
-``MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED)`` so the vehicle does not wait for it.
+(mission, fence, rally), made to finish over a lossy link and a busy machine:
+
+* Every wait follows the link's measured round trip (:mod:`uavplan.link.roundtrip`):
+  the spec's 1.5 s until the first answer, then smoothed RTT + 4 deviations, at least
+  0.1 s, doubling per retry up to 1.5 s.
+* A message left unanswered is resent, up to :data:`RETRIES` times (the spec's 5 lose
+  one transfer in ~50 at 20 % loss each way; 10 lose one in ~10⁵). On upload the
+  vehicle drives: a silent vehicle gets the last item again, and the one after it
+  (a vehicle takes an item only at the seq it waits for and ignores any other, so the
+  spare costs nothing and stands in for a lost request); a vehicle silent for
+  :data:`SILENCE` has given up.
+* A transfer the vehicle aborts (``MAV_MISSION_ERROR``, ``MAV_MISSION_OPERATION_CANCELLED``,
+  or its own timeout: it falls silent) is started again from ``MISSION_COUNT`` /
+  ``MISSION_REQUEST_LIST``, up to :data:`RESTARTS` times; any other NACK is the
+  vehicle's judgement and ends the transfer. Everything stays within the deadline.
+* A transfer that fails is cancelled with ``MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED)``
+  so the vehicle does not wait for it.
+
+:attr:`MissionProtocol.stats` counts messages sent, resends and restarts.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import LinkTimeoutError, VehicleRejectedError
@@ -22,13 +38,16 @@ from ..mission.item import (
     MissionItem,
 )
 from .connection import MavlinkLink, mavlink
+from .roundtrip import RoundTrip
 
-STEP_TIMEOUT = 1.5  # s: waiting for MISSION_COUNT, the first request or an ACK
-ITEM_TIMEOUT = 0.25  # s: waiting for the next item or request
-MAX_RETRIES = 5
-SILENT_VEHICLE_RETRIES = 2  # upload: a vehicle re-requests by itself; silence this long = gone
-PROBE_AFTER = 2  # download: unanswered retries of an item before stepping back
-MAX_PROBES = 6  # download: steps back (1, 2, 4 … 32 items) before giving up
+RETRIES = 10  # resends of one unanswered message
+ACK_RETRIES = 3  # upload: resends of the last item while only the final ACK is missing
+RESTARTS = 4  # whole transfers started again after the vehicle aborted one
+SILENT_RESTARTS = 1  # upload: ... of which after the vehicle fell silent
+SILENCE = 3.0  # s: upload: a vehicle silent this long has given up (or the link is gone)
+UPLOAD_BACKOFF = 2  # upload: the vehicle re-requests by itself; resend at most every 4 RTOs
+ABORTS = {mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_OPERATION_CANCELLED}
+REQUESTS = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
 
 KIND = {
     MAV_MISSION_TYPE_MISSION: "mission",
@@ -43,6 +62,23 @@ class AckLostError(LinkTimeoutError):
     """Every item was sent but the final ``MISSION_ACK`` never came: read back to know."""
 
 
+class _Aborted(Exception):
+    """The vehicle abandoned a download: ``why`` is the error to raise if no restart is left."""
+
+    def __init__(self, why: LinkTimeoutError | VehicleRejectedError) -> None:
+        super().__init__(str(why))
+        self.why = why
+
+
+@dataclass
+class LinkStats:
+    """What the transfers on one link cost: messages sent, resends, restarts."""
+
+    sent: int = 0
+    resent: int = 0
+    restarts: int = 0
+
+
 def result_name(result: int) -> str:
     """``MAV_MISSION_RESULT`` value → its name, e.g. 5 → ``MAV_MISSION_INVALID_PARAM1``."""
     entry = mavlink.enums["MAV_MISSION_RESULT"].get(result)
@@ -54,6 +90,8 @@ class MissionProtocol:
 
     def __init__(self, link: MavlinkLink) -> None:
         self.link = link
+        self.rtt = RoundTrip()
+        self.stats = LinkStats()
 
     @property
     def autopilot(self) -> str:
@@ -75,9 +113,9 @@ class MissionProtocol:
         ``MISSION_ITEM_INT``, in whatever order and as often as the vehicle asks.
         ``first_index`` is the wire seq of the file's item 0 (1 on ArduPilot, where
         seq 0 is home), used only to name items in errors. ``copies`` > 1 answers each
-        request with that many copies of the item, for lossy links to vehicles that
-        give up after a few re-requests; a ``MAV_MISSION_INVALID_SEQUENCE`` NACK (what
-        some vehicles say to a duplicate) does not end the transfer.
+        request with that many copies of the item. A ``MAV_MISSION_INVALID_SEQUENCE``
+        NACK (what vehicles say to a duplicate) does not end the transfer; an abort
+        starts it again (see the module docstring).
         Raises :class:`VehicleRejectedError` on a NACK, :class:`LinkTimeoutError` when
         the vehicle falls silent, :class:`AckLostError` if only the final ACK is missing.
         """
@@ -89,121 +127,166 @@ class MissionProtocol:
         kind = KIND[mission_type]
         count = len(items)
         link = self.link
-        self._send_count(count, mission_type)
-        last_seq: int | None = None
+        restarts = silent_restarts = 0
+        shown = 0
+        abort: int | None = None  # the result of an abort not yet followed by a request
+        last_seq: int | None = None  # the item last sent on request
         highest = -1
-        retries = 0
+        retry = 0
+        sent_at = heard_at = self._send_count(count, mission_type)
         while True:
-            msg = link.recv({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}, STEP_TIMEOUT)
+            msg = link.recv(REQUESTS, self.rtt.timeout(min(retry, UPLOAD_BACKOFF)))
             if msg is None:
-                retries += 1
-                if retries > SILENT_VEHICLE_RETRIES or link.deadline.expired():
-                    if link.deadline.expired():
-                        raise LinkTimeoutError(self._out_of_time(kind))
-                    if highest == count - 1:
+                if link.deadline.expired():
+                    raise LinkTimeoutError(self._out_of_time(kind))
+                retry += 1
+                silent = time.monotonic() - heard_at > SILENCE
+                if highest == count - 1 and abort is None:
+                    if retry > ACK_RETRIES:
                         raise AckLostError(
-                            f"link timeout: the vehicle did not acknowledge the {kind} upload"
-                        )
+                            f"link timeout: the vehicle did not acknowledge the {kind} upload")
+                    sent_at = self._resend(items[highest])  # PX4 acknowledges it again
+                    continue
+                if abort is None and not silent:
+                    if last_seq is None:
+                        sent_at = self._send_count(count, mission_type, resend=True)
+                    else:  # the item was lost, or the request for the next one
+                        sent_at = self._resend(items[last_seq])
+                        if last_seq + 1 < count:
+                            self._resend(items[last_seq + 1])
+                    continue
+                # The vehicle aborted, or fell silent long enough to have given up.
+                restarts += 1
+                silent_restarts += abort is None
+                if restarts > RESTARTS or silent_restarts > SILENT_RESTARTS:
+                    if abort is not None:
+                        raise VehicleRejectedError(
+                            self._nack(kind, abort, last_seq, count, first_index))
                     raise LinkTimeoutError(self._silence(kind, last_seq, count, first_index))
-                if last_seq is None:
-                    self._send_count(count, mission_type)
-                else:
-                    self._send_item(items[last_seq])
+                self.stats.restarts += 1
+                abort, last_seq, highest, retry = None, None, -1, 0
+                sent_at = heard_at = self._send_count(count, mission_type)
                 continue
             if getattr(msg, "mission_type", mission_type) != mission_type:
                 continue
+            heard_at = time.monotonic()
             if msg.get_type() == "MISSION_ACK":
-                if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                result = msg.type
+                if result == mavlink.MAV_MISSION_ACCEPTED:
                     if highest == count - 1:
                         return
                     continue  # a stale ACK from an earlier transfer
-                if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                if result == mavlink.MAV_MISSION_INVALID_SEQUENCE:
                     continue  # a duplicate or late item; the vehicle asks again
-                raise VehicleRejectedError(
-                    self._nack(kind, msg.type, last_seq, count, first_index)
-                )
+                if result not in ABORTS:
+                    raise VehicleRejectedError(
+                        self._nack(kind, result, last_seq, count, first_index))
+                if highest == count - 1 and result == mavlink.MAV_MISSION_ERROR:
+                    # ArduPilot's answer to the last item sent again after its ACK was lost
+                    raise AckLostError(
+                        f"link timeout: the vehicle did not acknowledge the {kind} upload"
+                        f" ({result_name(result)} after the last item)")
+                abort, retry = result, 0  # wait one timeout: does it still ask?
+                continue
             if not 0 <= msg.seq < count:
                 continue
+            expected = 0 if last_seq is None else last_seq + 1
+            if retry == 0 and msg.seq == expected:  # answers our last send, sent once
+                self.rtt.sample(time.monotonic() - sent_at)
             for _copy in range(copies):
-                self._send_item(items[msg.seq])
-            last_seq = msg.seq
-            retries = 0
-            if msg.seq > highest:
-                highest = msg.seq
-                if progress is not None:
-                    progress(highest + 1, count)
+                sent_at = self._send_item(items[msg.seq])
+            last_seq, abort, retry = msg.seq, None, 0
+            highest = max(highest, msg.seq)
+            if progress is not None and highest + 1 > shown:
+                shown = highest + 1
+                progress(shown, count)
 
-    def _send_count(self, count: int, mission_type: int) -> None:
+    def _send_count(self, count: int, mission_type: int, resend: bool = False) -> float:
         link = self.link
         link.mav.mission_count_send(
             link.target_system, link.target_component, count, mission_type
         )
+        return self._count_sent(resend)
 
-    def _send_item(self, item: MissionItem) -> None:
+    def _send_item(self, item: MissionItem, resend: bool = False) -> float:
         link = self.link
         link.mav.mission_item_int_send(
             link.target_system, link.target_component, item.seq, item.frame, item.command,
             item.current, item.autocontinue, item.param1, item.param2, item.param3,
             item.param4, item.x, item.y, item.z, item.mission_type,
         )
+        return self._count_sent(resend)
+
+    def _resend(self, item: MissionItem) -> float:
+        return self._send_item(item, resend=True)
+
+    def _count_sent(self, resend: bool) -> float:
+        """Count one message sent; its send time (monotonic s)."""
+        self.stats.sent += 1
+        self.stats.resent += resend
+        return time.monotonic()
 
     # ---- download -----------------------------------------------------------------
 
     def download(self, mission_type: int, progress: Progress | None = None) -> list[MissionItem]:
         """The vehicle's ``mission_type`` list, wire numbering (seq 0..n-1).
 
-        Requests items in sequence, keeps duplicates and out-of-order items it gets,
-        and always ends with ``MISSION_ACK`` (also for a count of 0). When the vehicle
-        ignores an item's request twice, earlier items are requested (1, 2, 4 … back):
-        a vehicle whose transfer state went back — MissionRawServer does after a late
-        duplicate request — answers those, and the download walks on from there.
+        Requests the items one at a time in sequence (PX4 answers nothing else), each
+        until it arrives; keeps duplicates and late items it gets, and always ends with
+        ``MISSION_ACK`` (also for a count of 0). A download the vehicle abandons (an
+        error ACK, or an item it stops answering) is started again from the count,
+        keeping nothing from before, up to :data:`RESTARTS` times.
         """
         with self._cancelled_on_failure(mission_type):
-            return self._download(mission_type, progress)
+            for restart in range(RESTARTS + 1):
+                try:
+                    return self._download(mission_type, progress)
+                except _Aborted as aborted:
+                    if restart == RESTARTS or self.link.deadline.expired():
+                        raise aborted.why from None
+                    self.stats.restarts += 1
+        raise AssertionError("unreachable: the last restart returns or raises")
 
     def _download(self, mission_type: int, progress: Progress | None) -> list[MissionItem]:
         kind = KIND[mission_type]
         count = self._request_count(mission_type, kind)
         received: dict[int, MissionItem] = {}
-        cursor = 0  # the item requested now; advances when the vehicle answers it
-        asked = cursor
-        retries = probes = 0
-        if count:
-            self._request_item(cursor, mission_type)
+        cursor = 0  # the item requested now: the lowest not yet received
+        retry = 0
+        sent_at = self._request_item(cursor, mission_type) if count else 0.0
         while len(received) < count:
-            msg = self.link.recv({"MISSION_ITEM_INT", "MISSION_ACK"}, ITEM_TIMEOUT)
+            msg = self.link.recv({"MISSION_ITEM_INT", "MISSION_ACK"}, self.rtt.timeout(retry))
             if msg is None:
-                retries += 1
-                if retries > PROBE_AFTER:
-                    probes += 1
-                    asked = max(0, cursor - 2 ** (probes - 1))
-                if self.link.deadline.expired() or probes > MAX_PROBES or (probes and cursor == 0):
-                    if self.link.deadline.expired():
-                        raise LinkTimeoutError(self._out_of_time(kind))
-                    raise LinkTimeoutError(
+                if self.link.deadline.expired():
+                    raise LinkTimeoutError(self._out_of_time(kind))
+                retry += 1
+                if retry > RETRIES:
+                    raise _Aborted(LinkTimeoutError(
                         f"link timeout: {kind} item {cursor} of {count} did not arrive"
-                        f" after {retries} requests"
-                    )
-                self._request_item(asked, mission_type)
+                        f" after {retry} requests"))
+                sent_at = self._request_item(cursor, mission_type, resend=True)
                 continue
             if msg.mission_type != mission_type:
                 continue
             if msg.get_type() == "MISSION_ACK":
                 if msg.type == mavlink.MAV_MISSION_ACCEPTED:
-                    continue
-                if probes:
-                    continue  # an answer to a probe, not to the download
-                raise VehicleRejectedError(
-                    f"vehicle refused to send {kind} item {cursor}: {result_name(msg.type)}"
-                )
+                    continue  # a late answer to an earlier transfer
+                why = VehicleRejectedError(
+                    f"vehicle refused to send {kind} item {cursor}: {result_name(msg.type)}")
+                if msg.type in ABORTS:
+                    raise _Aborted(why)
+                raise why
             if 0 <= msg.seq < count and msg.seq not in received:
                 received[msg.seq] = MissionItem.from_attributes(msg)
                 if progress is not None:
                     progress(len(received), count)
-            if msg.seq == asked and len(received) < count:
-                cursor = asked = msg.seq + 1
-                retries = probes = 0
-                self._request_item(cursor, mission_type)
+            if msg.seq == cursor and len(received) < count:
+                if retry == 0:
+                    self.rtt.sample(time.monotonic() - sent_at)
+                while cursor in received:
+                    cursor += 1
+                retry = 0
+                sent_at = self._request_item(cursor, mission_type)
         self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
         return [received[seq] for seq in range(count)]
 
@@ -216,18 +299,23 @@ class MissionProtocol:
             stale=_late_ack,
         )
         if msg is None:
+            if link.deadline.expired():
+                raise LinkTimeoutError(self._out_of_time(kind))
             raise LinkTimeoutError(f"link timeout: the vehicle did not send its {kind} count")
         if msg.get_type() == "MISSION_COUNT":
             return msg.count
-        raise VehicleRejectedError(
-            f"vehicle refused to send its {kind} list: {result_name(msg.type)}"
-        )
+        why = VehicleRejectedError(
+            f"vehicle refused to send its {kind} list: {result_name(msg.type)}")
+        if msg.type in ABORTS or msg.type == mavlink.MAV_MISSION_DENIED:
+            raise _Aborted(why)  # ArduPilot denies while an upload of ours winds down
+        raise why
 
-    def _request_item(self, seq: int, mission_type: int) -> None:
+    def _request_item(self, seq: int, mission_type: int, resend: bool = False) -> float:
         link = self.link
         link.mav.mission_request_int_send(
             link.target_system, link.target_component, seq, mission_type
         )
+        return self._count_sent(resend)
 
     # ---- clear --------------------------------------------------------------------
 
@@ -252,15 +340,20 @@ class MissionProtocol:
 
     def _ask(self, send: Callable[[], None], wanted: set[str], mission_type: int,
              stale: Callable[[Any], bool] = lambda _msg: False) -> Any:
-        """Send, then wait STEP_TIMEOUT for a ``wanted`` reply of ``mission_type``; resend
-        up to MAX_RETRIES times. The reply, or None when the vehicle stayed silent.
-        Replies ``stale`` says belong to an earlier exchange (a late ACK) are skipped."""
-        for _attempt in range(MAX_RETRIES + 1):
+        """Send, then wait one round-trip timeout for a ``wanted`` reply of
+        ``mission_type``; resend up to RETRIES times. The reply, or None when the
+        vehicle stayed silent. Replies ``stale`` says belong to an earlier exchange (a
+        late ACK) are skipped."""
+        for retry in range(RETRIES + 1):
             send()
-            msg = self.link.recv(wanted, STEP_TIMEOUT)
-            while msg is not None and (msg.mission_type != mission_type or stale(msg)):
-                msg = self.link.recv(wanted, STEP_TIMEOUT)
-            if msg is not None:
+            sent_at = self._count_sent(resend=retry > 0)
+            end = sent_at + self.rtt.timeout(retry)
+            while (left := end - time.monotonic()) > 0 and not self.link.deadline.expired():
+                msg = self.link.recv(wanted, left)
+                if msg is None or msg.mission_type != mission_type or stale(msg):
+                    continue
+                if retry == 0:
+                    self.rtt.sample(time.monotonic() - sent_at)
                 return msg
             if self.link.deadline.expired():
                 return None

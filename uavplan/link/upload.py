@@ -22,7 +22,7 @@ from ..mission.item import (
 )
 from ..mission.model import Mission
 from .deadline import Deadline
-from .protocol import KIND, AckLostError, Progress
+from .protocol import KIND, AckLostError, LinkStats, Progress
 from .url import LinkUrl
 from .verify import verify_items
 from .wire import AUTOPILOTS, from_wire, to_wire
@@ -36,6 +36,7 @@ class Vehicle(Protocol):
     """What both transports offer (pymavlink ``MissionProtocol``, ``MavsdkMissions``)."""
 
     autopilot: str
+    stats: LinkStats  # what uavplan's own protocol sent
 
     def upload(self, items: list[MissionItem], mission_type: int, first_index: int = 0,
                progress: Progress | None = None, copies: int = 1) -> None: ...
@@ -57,13 +58,19 @@ class UploadReport:
     verified: dict[str, int] = field(default_factory=dict)
     attempts: int = 1
     seconds: float = 0.0
+    fallbacks: list[str] = field(default_factory=list)  # MAVSDK transfers uavplan's protocol did
+    sent: int = 0  # mission-protocol messages uavplan sent (its own protocol only)
+    resent: int = 0  # ... of which resends
+    restarts: int = 0  # transfers started again after the vehicle aborted them
 
     def summary(self) -> str:
         lists = ", ".join(f"{n} {kind}" for kind, n in self.verified.items())
         retried = f" after {self.attempts} attempts" if self.attempts > 1 else ""
+        fallback = (f"; {len(self.fallbacks)} transfers by uavplan's protocol after MAVSDK"
+                    " failed" if self.fallbacks else "")
         return (
             f"uploaded and verified {lists} items ({self.autopilot} autopilot,"
-            f" via {self.via}{retried}) in {self.seconds:.2f} s"
+            f" via {self.via}{retried}{fallback}) in {self.seconds:.2f} s"
         )
 
 
@@ -131,10 +138,18 @@ def upload_mission(
             offset += len(wire)
             report.verified[KIND[mission_type]] = len(items)
             report.attempts = max(report.attempts, used)
+        _count_traffic(report, vehicle)
     finally:
         vehicle.close()
     report.seconds = time.monotonic() - start
     return report
+
+
+def _count_traffic(report: UploadReport, vehicle: Vehicle) -> None:
+    """Copy the link's message counts and MAVSDK's fallbacks into ``report``."""
+    report.fallbacks = list(getattr(vehicle, "fallbacks", []))
+    stats = vehicle.stats
+    report.sent, report.resent, report.restarts = stats.sent, stats.resent, stats.restarts
 
 
 def _offset_progress(progress: Progress | None, offset: int, total: int) -> Progress | None:
