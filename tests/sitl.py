@@ -55,14 +55,26 @@ def _free_udp(port: int) -> bool:
     return True
 
 
+def free_udp_port() -> int:
+    """A UDP port on 127.0.0.1 that nobody holds now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
 @dataclass
 class Sitl:
-    """One running simulator: its URL for uavplan, PID and working directory."""
+    """One running simulator: its URL for uavplan, PID and working directory.
+
+    ``relay_port`` is where a second MAVLink link of the vehicle sends (UDP on
+    127.0.0.1), for a :class:`lossy_relay.LossyRelay` to sit between it and uavplan.
+    """
 
     autopilot: str
     url: str
     workdir: Path
     process: subprocess.Popen = field(repr=False)
+    relay_port: int = 0
 
     def stop(self) -> None:
         """SIGTERM to this simulator's own process group, SIGKILL after 5 s."""
@@ -86,19 +98,22 @@ class Sitl:
 
 def start_ardupilot(tmp: Path, home: tuple[float, float, float] = HOME,
                     speedup: int = 10) -> Sitl:
-    """ArduPilot Copter SITL, fresh eeprom (``-w``), on a TCP port nobody holds."""
+    """ArduPilot Copter SITL, fresh eeprom (``-w``), on a TCP port nobody holds; its
+    SERIAL1 is a MAVLink link sending UDP to ``relay_port`` (``--serial1 udpclient:``)."""
     instance = next(i for i in _INSTANCES if _free_tcp(5760 + 10 * i))
     workdir = Path(tempfile.mkdtemp(prefix=f"ardupilot-{instance}-", dir=tmp))
     lat, lon, alt = home
+    relay_port = free_udp_port()
     with open(workdir / "sitl.out", "wb") as out:
         process = subprocess.Popen(
             [str(ARDUPILOT / "arducopter"), "--model", "+", "--speedup", str(speedup),
              "--defaults", str(ARDUPILOT / "copter.parm"), "--home", f"{lat},{lon},{alt},0",
-             "-I", str(instance), "-w"],
+             "-I", str(instance), "-w", "--serial1", f"udpclient:127.0.0.1:{relay_port}"],
             cwd=workdir, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             start_new_session=True,
         )
-    sitl = Sitl("ardupilot", f"tcp:127.0.0.1:{5760 + 10 * instance}", workdir, process)
+    sitl = Sitl("ardupilot", f"tcp:127.0.0.1:{5760 + 10 * instance}", workdir, process,
+                relay_port)
     _wait_for(lambda: not _free_tcp(5760 + 10 * instance), 10, sitl, "its TCP port")
     return sitl
 
@@ -145,9 +160,18 @@ def start_px4(tmp: Path, home: tuple[float, float, float] = HOME, speed: float =
             cwd=workdir, env=env, stdout=out, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL, start_new_session=True,
         )
-    sitl = Sitl("px4", f"udpin:127.0.0.1:{14540 + instance}", workdir, process)
+    sitl = Sitl("px4", f"udpin:127.0.0.1:{14540 + instance}", workdir, process,
+                free_udp_port())
     ready = workdir / "px4.out"
     _wait_for(lambda: b"Ready for takeoff" in ready.read_bytes(), 30, sitl, "'Ready for takeoff'")
+    # A second MAVLink link for the lossy relay (PX4's own gimbal and payload links do not
+    # answer the mission protocol): minimal streams, sending to relay_port.
+    subprocess.run(
+        [str(tree / "bin" / "px4-mavlink"), "--instance", str(instance), "start",
+         "-u", str(free_udp_port()), "-r", "400000", "-m", "minimal", "-o", str(sitl.relay_port)],
+        cwd=workdir, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdin=subprocess.DEVNULL, timeout=10, check=True,
+    )
     return sitl
 
 
