@@ -1,8 +1,9 @@
-"""Shared fixtures: small scenario dicts and files."""
+"""Shared fixtures: small scenario dicts and files; the ../shared data tests need."""
 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,21 @@ from mavsdk.component_type import ComponentType
 from mavsdk.mavsdk import Configuration, Mavsdk
 from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
 from pymavlink.dialects.v20 import common as mavlink
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"  # ../shared from the repo root
+
+
+def require_shared(*parts: Path) -> None:
+    """Skip the calling test when a part of ``../shared`` it needs is missing, and fail
+    it instead under ``CI=true``: a CI run must never pass having flown or read nothing."""
+    missing = [str(part) for part in parts if not part.exists()]
+    if not missing:
+        return
+    why = f"not in ../shared: {', '.join(missing)}"
+    if os.environ.get("CI") == "true":
+        pytest.fail(f"{why} (CI=true: a missing ../shared part fails)", pytrace=False)
+    pytest.skip(why)
+
 
 AUTOPILOT = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
 

@@ -12,6 +12,7 @@ on 127.0.0.1 (anything else is dropped), and the relay stops by itself after
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import random
 import select
@@ -122,7 +123,5 @@ class LossyRelay:
         if peer is None:
             return
         sock = self._vehicle_side if direction == "up" else self._ground_side
-        try:
+        with contextlib.suppress(OSError):  # the peer went away: a radio would lose this too
             sock.sendto(data, peer)
-        except OSError:
-            pass  # the peer went away; a real radio would lose this too

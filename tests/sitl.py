@@ -16,8 +16,11 @@ import signal
 import socket
 import struct
 import subprocess
+import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,9 +34,7 @@ HOME = (47.397742, 8.545594, 488.0)  # Irchel Park, PX4 SITL's default home
 _INSTANCES = itertools.count(20 + os.getpid() % 40)  # fresh ports across runs (TIME_WAIT)
 
 
-def available() -> bool:
-    """Whether both SITL builds are present (they are in ``../shared``)."""
-    return (ARDUPILOT / "arducopter").exists() and (PX4 / "bin" / "px4").exists()
+BUILDS = (ARDUPILOT / "arducopter", PX4 / "bin" / "px4")  # what the SITL tests need of ../shared
 
 
 def _free_tcp(port: int) -> bool:
@@ -186,53 +187,136 @@ def _wait_for(condition, seconds: float, sitl: Sitl, what: str) -> None:
 
 @dataclass
 class Flight:
-    """What a flown mission showed: items reached, landed and disarmed, wall seconds."""
+    """What a flown mission showed: items reached, landed and disarmed, wall seconds, and
+    the track (lat, lon in degrees, altitude above home in m) from GLOBAL_POSITION_INT."""
 
     reached: set[int]
     landed: bool
     seconds: float
     tlog: Path
+    track: list[tuple[float, float, float]] = field(default_factory=list)
+
+
+AIRBORNE = 1.0  # m above home: the vehicle has taken off
+INVALID_AUTOPILOT = mavutil.mavlink.MAV_AUTOPILOT_INVALID  # what a non-autopilot component sends
+COMMAND_TRIES = 5  # a COMMAND_LONG without COMMAND_ACK is sent again (confirmation + 1)
 
 
 def fly_mission(sitl: Sitl, tlog: Path, timeout: float = 120.0) -> Flight:
     """Arm and fly the uploaded mission in AUTO, recording a telemetry log, until the
     vehicle disarms after landing (what a ground station's operator does).
 
-    ``reached`` holds the file's item numbers the vehicle reported reaching
-    (ArduPilot's seqs are one higher: its seq 0 is home).
+    ``reached`` holds the file's item numbers (ArduPilot's seqs are one higher: its
+    seq 0 is home) that the vehicle's state shows it reached: a MISSION_ITEM_REACHED
+    for it, or the streamed MISSION_CURRENT moving past it (a single lost message
+    then loses nothing). Every command is resent until acknowledged, and the start
+    sequence is repeated until the vehicle is seen armed and airborne.
     """
     conn = mavutil.mavlink_connection(sitl.url, source_system=254, source_component=190)
     with open(tlog, "wb") as log:
         _record_tlog(conn, log)
         try:
-            return _fly(conn, sitl.autopilot, tlog, timeout)
+            return _Pilot(conn, sitl.autopilot, tlog).fly(timeout)
         finally:
             conn.close()
 
 
-def _fly(conn, autopilot: str, tlog: Path, timeout: float) -> Flight:
-    start = time.monotonic()
-    if conn.wait_heartbeat(timeout=15) is None:
-        raise RuntimeError("no heartbeat from the SITL")
-    target = (conn.target_system, conn.target_component)
-    first = 1 if autopilot == "ardupilot" else 0
-    _stream_position(conn, target)
-    _arm_and_start(conn, target, autopilot, start + 60)
-    reached: set[int] = set()
-    was_armed = True
-    while time.monotonic() - start < timeout:
-        msg = conn.recv_match(type=["MISSION_ITEM_REACHED", "HEARTBEAT"], blocking=True,
-                              timeout=0.5)
-        if msg is None:
-            continue
-        if msg.get_type() == "MISSION_ITEM_REACHED":
-            reached.add(msg.seq - first)
-        elif msg.get_srcSystem() == target[0] and msg.type != mavutil.mavlink.MAV_TYPE_GCS:
-            armed = bool(msg.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-            if was_armed and not armed:
-                return Flight(reached, True, time.monotonic() - start, tlog)
-            was_armed = armed
-    return Flight(reached, False, time.monotonic() - start, tlog)
+class _Pilot:
+    """One ground station's view of the vehicle while it flies: fed by :meth:`pump`."""
+
+    def __init__(self, conn, autopilot: str, tlog: Path) -> None:
+        self.conn, self.autopilot, self.tlog = conn, autopilot, tlog
+        self.first = 1 if autopilot == "ardupilot" else 0
+        self.target = (1, 1)
+        self.armed = False
+        self.custom_mode = -1
+        self.airborne = False
+        self.landed = False
+        self.current = self.first
+        self.reached: set[int] = set()
+        self.track: list[tuple[float, float, float]] = []
+        self.acks: dict[int, int] = {}
+
+    def fly(self, timeout: float) -> Flight:
+        start = time.monotonic()
+        end = start + 15
+        while True:  # the autopilot's own heartbeat (not a camera's or a gimbal's)
+            heartbeat = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
+            if heartbeat is not None and heartbeat.autopilot != INVALID_AUTOPILOT:
+                break
+            if time.monotonic() > end:
+                raise RuntimeError("no autopilot heartbeat from the SITL")
+        self.target = (heartbeat.get_srcSystem(), heartbeat.get_srcComponent())
+        mav = mavutil.mavlink
+        for message, hz in ((mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 10),
+                            (mav.MAVLINK_MSG_ID_MISSION_CURRENT, 5)):
+            self.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, message, 1e6 / hz)
+        self._take_off(start + 90)
+        while time.monotonic() - start < timeout and not self.landed:
+            self.pump(0.5)
+        return Flight(self.reached, self.landed, time.monotonic() - start, self.tlog, self.track)
+
+    def pump(self, seconds: float) -> None:
+        """Read what the vehicle sends for ``seconds``, keeping its state."""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.1))
+            if msg is not None and msg.get_srcSystem() == self.target[0]:
+                self._update(msg)
+
+    def _update(self, msg) -> None:
+        kind, mav = msg.get_type(), mavutil.mavlink
+        if kind == "HEARTBEAT" and msg.autopilot != mav.MAV_AUTOPILOT_INVALID:
+            armed = bool(msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+            if self.armed and not armed and self.airborne:
+                self.landed = True
+            self.armed, self.custom_mode = armed, msg.custom_mode
+        elif kind == "GLOBAL_POSITION_INT":
+            self.track.append((msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000))
+            self.airborne = self.airborne or msg.relative_alt / 1000 > AIRBORNE
+        elif kind == "MISSION_ITEM_REACHED" and self.airborne:
+            self.reached.add(msg.seq - self.first)
+        elif kind == "MISSION_CURRENT" and self.airborne and msg.seq > self.current:
+            self.reached.update(range(self.current - self.first, msg.seq - self.first))
+            self.current = msg.seq
+        elif kind == "COMMAND_ACK":
+            self.acks[msg.command] = msg.result
+
+    def command(self, command: int, *params: float, wait: float = 1.0) -> int | None:
+        """Send COMMAND_LONG until a COMMAND_ACK comes (its result), at most
+        COMMAND_TRIES times; None if the vehicle never answered."""
+        padded = list(params) + [0.0] * (7 - len(params))
+        for confirmation in range(COMMAND_TRIES):
+            self.acks.pop(command, None)
+            self.conn.mav.command_long_send(*self.target, command, confirmation, *padded)
+            end = time.monotonic() + wait
+            while command not in self.acks and time.monotonic() < end:
+                self.pump(0.05)
+            if command in self.acks:
+                return self.acks[command]
+        return None
+
+    def _take_off(self, deadline: float) -> None:
+        """Repeat the start sequence until the vehicle is armed and airborne (pre-arm
+        checks pass once the EKF settles; a vehicle left armed on the ground disarms)."""
+        mav = mavutil.mavlink
+        custom = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        while not self.airborne:
+            if time.monotonic() > deadline:
+                raise RuntimeError("the vehicle never took off (pre-arm checks, or commands"
+                                   f" refused: {self.acks})")
+            if self.autopilot == "ardupilot":  # Copter: arm in GUIDED (4), fly in AUTO (3)
+                if not self.armed:
+                    self.command(mav.MAV_CMD_DO_SET_MODE, custom, 4)
+                    self.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+                if self.armed:
+                    self.command(mav.MAV_CMD_DO_SET_MODE, custom, 3)
+                    self.command(mav.MAV_CMD_MISSION_START, 0, 0)
+            else:  # PX4: AUTO (4) MISSION (4) while disarmed; arming then takes off
+                self.command(mav.MAV_CMD_DO_SET_MODE, custom, 4, 4)
+                if not self.armed:
+                    self.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+            self.pump(1.0)
 
 
 def _record_tlog(conn, log) -> None:
@@ -249,41 +333,20 @@ def _record_tlog(conn, log) -> None:
     conn.post_message = post_and_record
 
 
-def _stream_position(conn, target) -> None:
-    """GLOBAL_POSITION_INT at 10 Hz (vehicle time) into the log."""
-    conn.mav.command_long_send(*target, mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
-                               mavutil.mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 100_000,
-                               0, 0, 0, 0, 0)
-
-
-def _command(conn, target, command: int, *params: float, wait: float = 2.0) -> int | None:
-    """Send COMMAND_LONG and return its COMMAND_ACK result (None: no answer)."""
-    padded = list(params) + [0.0] * (7 - len(params))
-    conn.mav.command_long_send(*target, command, 0, *padded)
-    end = time.monotonic() + wait
-    while time.monotonic() < end:
-        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.2)
-        if ack is not None and ack.command == command:
-            return ack.result
-    return None
-
-
-def _arm_and_start(conn, target, autopilot: str, deadline: float) -> None:
-    mav = mavutil.mavlink
-    accepted = mav.MAV_RESULT_ACCEPTED
-    if autopilot == "ardupilot":
-        guided, auto = 4, 3  # Copter custom modes
-        _command(conn, target, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                 guided)
-    while _command(conn, target, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1) != accepted:
-        if time.monotonic() > deadline:
-            raise RuntimeError("the vehicle never armed (pre-arm checks)")
-        time.sleep(0.5)  # pre-arm checks pass once the EKF has settled
-    if autopilot == "ardupilot":
-        _command(conn, target, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                 auto)
-    if _command(conn, target, mav.MAV_CMD_MISSION_START, 0, 0) != accepted:
-        raise RuntimeError("MAV_CMD_MISSION_START was not accepted")
+@contextmanager
+def cpu_burner(seconds: float = 900.0) -> Iterator[subprocess.Popen]:
+    """A process spinning one core at 100 % beside the tests (a busy ground station),
+    for at most ``seconds``; stopped by its PID on exit."""
+    process = subprocess.Popen(
+        [sys.executable, "-c",
+         f"import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() < end: pass"],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, start_new_session=True,
+    )
+    try:
+        yield process
+    finally:
+        process.kill()
+        process.wait(5)
 
 
 def distance_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:

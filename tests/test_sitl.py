@@ -9,11 +9,14 @@ Select with ``-m sitl``.
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 import sitl
+from conftest import require_shared
+from lossy_relay import LossyRelay
 from upload_support import mission as model_mission
 from upload_support import rally_points, uavplan, waypoints
 
@@ -35,14 +38,27 @@ from uavplan.mission.safety import flown_route
 from uavplan.scenario import load_scenario
 from uavplan.track_check import check_track
 
-pytestmark = [
-    pytest.mark.sitl,
-    pytest.mark.skipif(not sitl.available(), reason="SITL builds not in ../shared"),
-]
+pytestmark = pytest.mark.sitl
 ROOT = Path(__file__).resolve().parent.parent
 IRCHEL = ROOT / "missions" / "irchel-park.json"
 PLANAR = ROOT / "missions" / "irchel-park-planar.json"
 AIRSPACE = ROOT / "missions" / "irchel-airspace.json"  # zone files: prisms and cylinders
+
+
+LOSS = 0.2  # each way, through tests/lossy_relay.py
+PX4_SPEED = 4  # PX4 SIH speed factor: at 10 it alone keeps two cores busy
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _simulators():
+    """The SITL builds from ../shared (missing: skipped, or failed under CI=true); with
+    UAVPLAN_TEST_CPU_BURN=1 a process keeps one core busy beside these tests."""
+    require_shared(*sitl.BUILDS)
+    if os.environ.get("UAVPLAN_TEST_CPU_BURN") != "1":
+        yield
+        return
+    with sitl.cpu_burner():
+        yield
 
 
 def _plan(tmp_path: Path, scenario: Path, name: str, *options: str) -> Path:
@@ -98,6 +114,17 @@ def _consecutive_uploads(tmp_path: Path, vehicle: sitl.Sitl, firmware: str) -> N
     _storage_model_holds(vehicle, firmware)
 
 
+def _lossy_uploads(vehicle: sitl.Sitl, path: Path, firmware: str) -> None:
+    """Through a relay losing 20 % of the datagrams each way (and duplicating and
+    reordering some), both stacks upload ``path`` verified, and the vehicle holds it."""
+    with LossyRelay(vehicle.relay_port, loss=LOSS, seed=11) as relay:
+        for via in ("pymavlink", "mavsdk"):
+            said = _upload(path, relay.url, "--via", via)
+            assert f"{firmware} autopilot, via {via}" in said
+        assert relay.counts.dropped["up"] and relay.counts.dropped["down"]
+    _vehicle_holds(path, vehicle.url, firmware, fence=True)
+
+
 def _storage_model_holds(vehicle: sitl.Sitl, firmware: str) -> None:
     """Items at resolutions and with params the vehicle does not keep (millimetre
     altitudes, a 2.5 s hold, waypoint params 2-4, NaN yaw) verify against
@@ -128,7 +155,8 @@ def _fly_and_check(tmp_path: Path, vehicle: sitl.Sitl, mission_file: Path,
     # every waypoint reached (ArduPilot reports no LAND as reached: it lands and disarms)
     waypoints = {k for k, item in enumerate(mission.items)
                  if item.command in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT)}
-    assert waypoints <= flight.reached, f"items not reached: {waypoints - flight.reached}"
+    reached = flight.reached | _passed(mission, flight.track)
+    assert waypoints <= reached, f"items not reached: {waypoints - reached}"
 
     run = uavplan("check-flight", str(flight.tlog), str(scenario_file),
                   "--mission", str(mission_file))
@@ -141,10 +169,32 @@ def _fly_and_check(tmp_path: Path, vehicle: sitl.Sitl, mission_file: Path,
     assert abs(landed_at[0] - scenario.goal[0]) < 3 and abs(landed_at[1] - scenario.goal[1]) < 3
 
 
+def _passed(mission, track: list[tuple[float, float, float]]) -> set[int]:
+    """Items the logged track shows reached: a waypoint passed within PASSED_M
+    horizontally, a takeoff climbed to within PASSED_M of its altitude."""
+    if not track:
+        return set()
+    passed = set()
+    top = max(alt for _lat, _lon, alt in track)
+    for k, item in enumerate(mission.items):
+        if item.command == MAV_CMD_NAV_TAKEOFF:
+            if top >= item.z - PASSED_M:
+                passed.add(k)
+        elif item.command == MAV_CMD_NAV_WAYPOINT and min(
+                sitl.distance_m(lat, lon, item.lat, item.lon) for lat, lon, _alt in track
+        ) <= PASSED_M:
+            passed.add(k)
+    return passed
+
+
+PASSED_M = 2.0  # m: both autopilots' default acceptance radius (WPNAV_RADIUS, NAV_ACC_RAD)
+
+
 def test_ardupilot_uploads_verify_from_boot_then_a_3d_plan_flies_clear(tmp_path):
     mission_file = _plan(tmp_path, IRCHEL, "irchel.plan", "--geofence")
     with sitl.start_ardupilot(tmp_path, _home(mission_file)) as vehicle:
         _consecutive_uploads(tmp_path, vehicle, "ardupilot")
+        _lossy_uploads(vehicle, mission_file, "ardupilot")
         _upload(mission_file, vehicle.url)
         _fly_and_check(tmp_path, vehicle, mission_file, IRCHEL)
 
@@ -174,8 +224,9 @@ def test_ardupilot_flies_an_airspace_plan_with_polygon_and_circle_fences(tmp_pat
 def test_px4_uploads_verify_from_boot_then_a_px4_mission_flies_clear(tmp_path):
     mission_file = _plan(tmp_path, IRCHEL, "irchel-px4.plan", "--firmware", "px4", "--geofence")
     airspace = _plan(tmp_path, AIRSPACE, "airspace-px4.plan", "--firmware", "px4", "--geofence")
-    with sitl.start_px4(tmp_path, _home(mission_file), speed=10) as vehicle:
+    with sitl.start_px4(tmp_path, _home(mission_file), speed=PX4_SPEED) as vehicle:
         _consecutive_uploads(tmp_path, vehicle, "px4")
+        _lossy_uploads(vehicle, mission_file, "px4")
         _upload(airspace, vehicle.url, "--via", "pymavlink")  # polygon and circle exclusions
         _vehicle_holds(airspace, vehicle.url, "px4", fence=True)
         _upload(mission_file, vehicle.url, "--via", "mavsdk")

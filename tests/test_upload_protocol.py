@@ -11,7 +11,7 @@ from upload_support import HOME, mission, same_items
 from uavplan.errors import LinkTimeoutError, VehicleRejectedError, VerificationError
 from uavplan.link.connection import MavlinkLink
 from uavplan.link.deadline import Deadline
-from uavplan.link.protocol import MissionProtocol
+from uavplan.link.protocol import FINAL_ACK_COPIES, MissionProtocol
 from uavplan.link.sim_vehicle import free_udp_port
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
@@ -90,10 +90,12 @@ def test_download_of_an_empty_vehicle_still_acks():
     with ScriptedVehicle() as vehicle:
         onboard = download_mission(parse_url(vehicle.url), timeout=10)
         assert onboard.items == [] and onboard.fence == [] and onboard.rally == []
+        copies = FINAL_ACK_COPIES  # the closing ACK goes out more than once (lossy links)
         end = time.monotonic() + 2.0  # the vehicle thread reads the last ACK after we sent it
-        while len(vehicle.acks_received) < 3 and time.monotonic() < end:
+        while len(vehicle.acks_received) < 3 * copies and time.monotonic() < end:
             time.sleep(0.01)
-        assert vehicle.acks_received == [(mavlink.MAV_MISSION_ACCEPTED, t) for t in (0, 1, 2)]
+        assert vehicle.acks_received == [(mavlink.MAV_MISSION_ACCEPTED, t)
+                                         for t in (0, 1, 2) for _copy in range(copies)]
 
 
 def test_signed_link():

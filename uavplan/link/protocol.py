@@ -46,6 +46,8 @@ RESTARTS = 4  # whole transfers started again after the vehicle aborted one
 SILENT_RESTARTS = 1  # upload: ... of which after the vehicle fell silent
 SILENCE = 3.0  # s: upload: a vehicle silent this long has given up (or the link is gone)
 UPLOAD_BACKOFF = 2  # upload: the vehicle re-requests by itself; resend at most every 4 RTOs
+ABORT_RETRY = 3  # upload: after an abort, wait 8 RTOs (at least 0.8 s) for a request
+FINAL_ACK_COPIES = 3  # download: the closing ACK, sent 3 times (0.8 % all lost at 20 %)
 ABORTS = {mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_OPERATION_CANCELLED}
 REQUESTS = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
 
@@ -131,17 +133,19 @@ class MissionProtocol:
         shown = 0
         abort: int | None = None  # the result of an abort not yet followed by a request
         last_seq: int | None = None  # the item last sent on request
-        highest = -1
+        highest = -1  # the highest item requested
+        sent_last = False  # whether the last item went out (on request or as a spare)
         retry = 0
         sent_at = heard_at = self._send_count(count, mission_type)
         while True:
-            msg = link.recv(REQUESTS, self.rtt.timeout(min(retry, UPLOAD_BACKOFF)))
+            wait = ABORT_RETRY if abort is not None else min(retry, UPLOAD_BACKOFF)
+            msg = link.recv(REQUESTS, self.rtt.timeout(wait))
             if msg is None:
                 if link.deadline.expired():
                     raise LinkTimeoutError(self._out_of_time(kind))
                 retry += 1
                 silent = time.monotonic() - heard_at > SILENCE
-                if highest == count - 1 and abort is None:
+                if sent_last and abort is None:
                     if retry > ACK_RETRIES:
                         raise AckLostError(
                             f"link timeout: the vehicle did not acknowledge the {kind} upload")
@@ -154,6 +158,7 @@ class MissionProtocol:
                         sent_at = self._resend(items[last_seq])
                         if last_seq + 1 < count:
                             self._resend(items[last_seq + 1])
+                            sent_last = last_seq + 2 == count
                     continue
                 # The vehicle aborted, or fell silent long enough to have given up.
                 restarts += 1
@@ -164,7 +169,7 @@ class MissionProtocol:
                             self._nack(kind, abort, last_seq, count, first_index))
                     raise LinkTimeoutError(self._silence(kind, last_seq, count, first_index))
                 self.stats.restarts += 1
-                abort, last_seq, highest, retry = None, None, -1, 0
+                abort, last_seq, highest, sent_last, retry = None, None, -1, False, 0
                 sent_at = heard_at = self._send_count(count, mission_type)
                 continue
             if getattr(msg, "mission_type", mission_type) != mission_type:
@@ -173,20 +178,20 @@ class MissionProtocol:
             if msg.get_type() == "MISSION_ACK":
                 result = msg.type
                 if result == mavlink.MAV_MISSION_ACCEPTED:
-                    if highest == count - 1:
-                        return
+                    if sent_last:
+                        return  # (the read-back proves it)
                     continue  # a stale ACK from an earlier transfer
                 if result == mavlink.MAV_MISSION_INVALID_SEQUENCE:
                     continue  # a duplicate or late item; the vehicle asks again
                 if result not in ABORTS:
                     raise VehicleRejectedError(
                         self._nack(kind, result, last_seq, count, first_index))
-                if highest == count - 1 and result == mavlink.MAV_MISSION_ERROR:
-                    # ArduPilot's answer to the last item sent again after its ACK was lost
+                if sent_last and result == mavlink.MAV_MISSION_ERROR:
+                    # a vehicle's answer to an item sent again after the transfer ended
                     raise AckLostError(
                         f"link timeout: the vehicle did not acknowledge the {kind} upload"
                         f" ({result_name(result)} after the last item)")
-                abort, retry = result, 0  # wait one timeout: does it still ask?
+                abort, retry = result, 0  # wait a while: does the vehicle still ask?
                 continue
             if not 0 <= msg.seq < count:
                 continue
@@ -197,6 +202,7 @@ class MissionProtocol:
                 sent_at = self._send_item(items[msg.seq])
             last_seq, abort, retry = msg.seq, None, 0
             highest = max(highest, msg.seq)
+            sent_last = sent_last or msg.seq == count - 1
             if progress is not None and highest + 1 > shown:
                 shown = highest + 1
                 progress(shown, count)
@@ -287,7 +293,8 @@ class MissionProtocol:
                     cursor += 1
                 retry = 0
                 sent_at = self._request_item(cursor, mission_type)
-        self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
+        for _copy in range(FINAL_ACK_COPIES):  # PX4 stays busy until it gets one
+            self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
         return [received[seq] for seq in range(count)]
 
     def _request_count(self, mission_type: int, kind: str) -> int:
