@@ -54,7 +54,9 @@ LINK_FAILURES = {
     MissionRawResult.TIMEOUT, MissionRawResult.NO_SYSTEM, MissionRawResult.BUSY,
     MissionRawResult.TRANSFER_CANCELLED,
 }
-MAVSDK_SHARE = 0.5  # of the time left: MAVSDK's transfer gets this, uavplan's fallback the rest
+MAVSDK_SHARE = 0.5  # of the time left: MAVSDK's transfer gets at most this,
+MAVSDK_BUDGET = (2.0, 0.02)  # s, s per item: ... and at most this (a clean link needs ~1 ms/item)
+DOWNLOAD_GUESS = 100  # items a download is budgeted for when nothing was uploaded
 AUTOPILOT_NAMES = {Autopilot.ARDUPILOT: "ardupilot", Autopilot.PX4: "px4"}
 
 
@@ -87,6 +89,7 @@ class MavsdkMissions:
             self._own = MissionProtocol(DirectLink(self._direct, self._target, self.autopilot,
                                                    deadline))
             self.fallbacks: list[str] = []  # "fence upload: TIMEOUT", one per fallback
+            self._uploaded: dict[int, int] = {}  # items last uploaded, per mission type
         except BaseException:
             self._mavsdk.destroy()
             raise
@@ -173,8 +176,9 @@ class MavsdkMissions:
         ):
             raw_items[0].current = 1  # MAVSDK refuses a mission without one (CURRENT_INVALID)
         what = f"{KIND[mission_type]} upload"
+        self._uploaded[mission_type] = len(items)
         result, _ = self._wait(lambda done: start(raw_items, lambda r, _ud: done(r, None)),
-                               self._raw.cancel_mission_upload, what)
+                               self._raw.cancel_mission_upload, what, len(items))
         if result != MissionRawResult.SUCCESS and not self.deadline.expired():
             self._fall_back(what, result)
             self._own.upload(items, mission_type, first_index, progress)
@@ -193,6 +197,7 @@ class MavsdkMissions:
         result, raw_items = self._wait(
             lambda done: start(lambda r, data, _ud: done(r, data)),
             self._raw.cancel_mission_download, f"{KIND[mission_type]} download",
+            self._uploaded.get(mission_type, DOWNLOAD_GUESS),
         )
         if result == MissionRawResult.NO_MISSION_AVAILABLE:
             return []
@@ -214,11 +219,11 @@ class MavsdkMissions:
 
     def _wait(
         self, start: Callable[[Callable[[Any, Any], None]], None],
-        cancel: Callable[[], Any], what: str,
+        cancel: Callable[[], Any], what: str, items: int,
     ) -> tuple[MissionRawResult, Any]:
-        """Run an async MissionRaw call. Cancel it if the deadline passes first (an
-        error), or if it is not done within half the time left (TIMEOUT, so that
-        uavplan's protocol gets the other half)."""
+        """Run an async MissionRaw call on ``items`` items. Cancel it if the deadline
+        passes first (an error), or if it is not done within half the time left or
+        MAVSDK_BUDGET (TIMEOUT, so that uavplan's protocol gets the rest)."""
         finished = threading.Event()
         outcome: list[tuple[MissionRawResult, Any]] = []
 
@@ -227,7 +232,8 @@ class MavsdkMissions:
             finished.set()
 
         start(done)
-        if not finished.wait(self.deadline.remaining() * MAVSDK_SHARE):
+        budget = MAVSDK_BUDGET[0] + MAVSDK_BUDGET[1] * items
+        if not finished.wait(min(self.deadline.remaining() * MAVSDK_SHARE, budget)):
             with contextlib.suppress(MavsdkError):  # the transfer may be gone already
                 cancel()
             if self.deadline.expired():

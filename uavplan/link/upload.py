@@ -66,8 +66,9 @@ class UploadReport:
     def summary(self) -> str:
         lists = ", ".join(f"{n} {kind}" for kind, n in self.verified.items())
         retried = f" after {self.attempts} attempts" if self.attempts > 1 else ""
-        fallback = (f"; {len(self.fallbacks)} transfers by uavplan's protocol after MAVSDK"
-                    " failed" if self.fallbacks else "")
+        done = len(self.fallbacks)
+        fallback = (f"; {done} transfer{'s' if done > 1 else ''} by uavplan's protocol after"
+                    " MAVSDK failed" if done else "")
         return (
             f"uploaded and verified {lists} items ({self.autopilot} autopilot,"
             f" via {self.via}{retried}{fallback}) in {self.seconds:.2f} s"
