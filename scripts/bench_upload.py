@@ -11,7 +11,7 @@ stack; 30 % loss 10/10 within 60 s or a clear failure; 0 false successes; a 600-
 mission uploaded and verified on ArduPilot in <= 3.5 s. Messages counts are uavplan's
 own protocol's (MAVSDK's own transfers are not counted).
 
-    python scripts/bench_upload.py [--trials 20] [--losses 0,10,20,30] [--items 600]
+    python scripts/bench_upload.py [--trials 5,5,20,10] [--losses 0,10,20,30] [--items 600]
 """
 
 from __future__ import annotations
@@ -61,12 +61,13 @@ def held_as_sent(mission: Mission, url: str, autopilot: str) -> bool:
     return True
 
 
-def lossy_rows(vehicle: sitl.Sitl, mission: Mission, losses: list[int], trials: int) -> None:
-    for loss in losses:
+def lossy_rows(vehicle: sitl.Sitl, mission: Mission, trials_per_loss: dict[int, int]) -> None:
+    for loss, trials in trials_per_loss.items():
         for via in VIAS:
             seconds, sent, resent, restarts, fallbacks = [], [], [], [], 0
             verified = in_time = false = 0
             failures: list[str] = []
+            reasons: set[str] = set()
             with LossyRelay(vehicle.relay_port, loss=loss / 100, seed=loss + 1) as relay:
                 for _trial in range(trials):
                     start = time.monotonic()
@@ -85,6 +86,7 @@ def lossy_rows(vehicle: sitl.Sitl, mission: Mission, losses: list[int], trials: 
                     resent.append(report.resent)
                     restarts.append(report.restarts)
                     fallbacks += bool(report.fallbacks)
+                    reasons.update(report.fallbacks)
                     false += not held_as_sent(mission, vehicle.url, vehicle.autopilot)
             timing = (f"median {statistics.median(seconds):5.1f} s, max {max(seconds):5.1f} s"
                       if seconds else "-")
@@ -96,6 +98,8 @@ def lossy_rows(vehicle: sitl.Sitl, mission: Mission, losses: list[int], trials: 
                   f" MAVSDK fell back in {fallbacks}, false successes {false}", flush=True)
             for failure in sorted(set(failures)):
                 print(f"      failed: {failure}")
+            if reasons:
+                print(f"      MAVSDK fell back after: {', '.join(sorted(reasons))}")
 
 
 def big_rows(vehicle: sitl.Sitl, items: int, repeat: int) -> None:
@@ -114,13 +118,15 @@ def big_rows(vehicle: sitl.Sitl, items: int, repeat: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--trials", type=int, default=20, help="uploads per row [20]")
+    parser.add_argument("--trials", default="5,5,20,10",
+                        help="uploads per row, one per loss rate [5,5,20,10]")
     parser.add_argument("--losses", default="0,10,20,30", help="loss rates, %% [0,10,20,30]")
     parser.add_argument("--autopilots", default="ardupilot,px4", help="[ardupilot,px4]")
     parser.add_argument("--items", type=int, default=600, help="big mission items [600]")
     parser.add_argument("--repeat", type=int, default=3, help="big-mission uploads [3]")
     args = parser.parse_args()
     losses = [int(x) for x in args.losses.split(",") if x]
+    trials = dict(zip(losses, [int(x) for x in args.trials.split(",")], strict=False))
     with tempfile.TemporaryDirectory() as tmp:
         for autopilot in args.autopilots.split(","):
             plan = Path(tmp) / f"{autopilot}.plan"
@@ -134,7 +140,7 @@ def main() -> None:
                 held_as_sent(Mission(items=[], home=None), vehicle.url, autopilot)  # connects
                 print(f"{autopilot}: {len(mission.items)} mission + {len(mission.fence)} fence"
                       f" items, relay: 5 % duplicated, 5 % reordered", flush=True)
-                lossy_rows(vehicle, mission, losses, args.trials)
+                lossy_rows(vehicle, mission, trials)
                 if autopilot == "ardupilot" and args.items:
                     big_rows(vehicle, args.items, args.repeat)
             finally:

@@ -184,6 +184,7 @@ class MavsdkMissions:
             self._own.upload(items, mission_type, first_index, progress)
             return
         self._check(result, what)
+        self._own.served[mission_type] = items  # a vehicle asking again gets them
         if progress is not None:
             progress(len(items), len(items))
 

@@ -48,8 +48,12 @@ SILENCE = 3.0  # s: upload: a vehicle silent this long has given up (or the link
 UPLOAD_BACKOFF = 2  # upload: the vehicle re-requests by itself; resend at most every 4 RTOs
 ABORT_RETRY = 3  # upload: after an abort, wait 8 RTOs (at least 0.8 s) for a request
 FINAL_ACK_COPIES = 3  # download: the closing ACK, sent 3 times (0.8 % all lost at 20 %)
-ABORTS = {mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_OPERATION_CANCELLED}
-REQUESTS = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
+# What a vehicle says when it abandons a transfer, or is busy with one (ArduPilot denies
+# while receiving, e.g. a list a duplicated MISSION_COUNT started again): start again.
+ABORTS = {mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_OPERATION_CANCELLED,
+          mavlink.MAV_MISSION_DENIED}
+REQUEST_TYPES = {"MISSION_REQUEST_INT", "MISSION_REQUEST"}
+REQUESTS = REQUEST_TYPES | {"MISSION_ACK"}
 
 KIND = {
     MAV_MISSION_TYPE_MISSION: "mission",
@@ -94,6 +98,7 @@ class MissionProtocol:
         self.link = link
         self.rtt = RoundTrip()
         self.stats = LinkStats()
+        self.served: dict[int, list[MissionItem]] = {}  # lists uploaded, per mission type
 
     @property
     def autopilot(self) -> str:
@@ -121,8 +126,14 @@ class MissionProtocol:
         Raises :class:`VehicleRejectedError` on a NACK, :class:`LinkTimeoutError` when
         the vehicle falls silent, :class:`AckLostError` if only the final ACK is missing.
         """
+        self.served.pop(mission_type, None)
         with self._cancelled_on_failure(mission_type):
-            self._upload(items, mission_type, first_index, progress, copies)
+            try:
+                self._upload(items, mission_type, first_index, progress, copies)
+            except AckLostError:
+                self.served[mission_type] = items
+                raise
+        self.served[mission_type] = items
 
     def _upload(self, items: list[MissionItem], mission_type: int, first_index: int,
                 progress: Progress | None, copies: int) -> None:
@@ -139,7 +150,7 @@ class MissionProtocol:
         sent_at = heard_at = self._send_count(count, mission_type)
         while True:
             wait = ABORT_RETRY if abort is not None else min(retry, UPLOAD_BACKOFF)
-            msg = link.recv(REQUESTS, self.rtt.timeout(wait))
+            msg = self._recv(REQUESTS, self.rtt.timeout(wait), mission_type)
             if msg is None:
                 if link.deadline.expired():
                     raise LinkTimeoutError(self._out_of_time(kind))
@@ -251,6 +262,7 @@ class MissionProtocol:
                     if restart == RESTARTS or self.link.deadline.expired():
                         raise aborted.why from None
                     self.stats.restarts += 1
+                    self._recv(set(), self.rtt.timeout(ABORT_RETRY))  # serve, let it settle
         raise AssertionError("unreachable: the last restart returns or raises")
 
     def _download(self, mission_type: int, progress: Progress | None) -> list[MissionItem]:
@@ -261,7 +273,7 @@ class MissionProtocol:
         retry = 0
         sent_at = self._request_item(cursor, mission_type) if count else 0.0
         while len(received) < count:
-            msg = self.link.recv({"MISSION_ITEM_INT", "MISSION_ACK"}, self.rtt.timeout(retry))
+            msg = self._recv({"MISSION_ITEM_INT", "MISSION_ACK"}, self.rtt.timeout(retry))
             if msg is None:
                 if self.link.deadline.expired():
                     raise LinkTimeoutError(self._out_of_time(kind))
@@ -313,8 +325,8 @@ class MissionProtocol:
             return msg.count
         why = VehicleRejectedError(
             f"vehicle refused to send its {kind} list: {result_name(msg.type)}")
-        if msg.type in ABORTS or msg.type == mavlink.MAV_MISSION_DENIED:
-            raise _Aborted(why)  # ArduPilot denies while an upload of ours winds down
+        if msg.type in ABORTS:
+            raise _Aborted(why)
         raise why
 
     def _request_item(self, seq: int, mission_type: int, resend: bool = False) -> float:
@@ -356,7 +368,7 @@ class MissionProtocol:
             sent_at = self._count_sent(resend=retry > 0)
             end = sent_at + self.rtt.timeout(retry)
             while (left := end - time.monotonic()) > 0 and not self.link.deadline.expired():
-                msg = self.link.recv(wanted, left)
+                msg = self._recv(wanted, left)
                 if msg is None or msg.mission_type != mission_type or stale(msg):
                     continue
                 if retry == 0:
@@ -364,6 +376,26 @@ class MissionProtocol:
                 return msg
             if self.link.deadline.expired():
                 return None
+        return None
+
+    def _recv(self, types: set[str], timeout: float, uploading: int | None = None) -> Any:
+        """The next message of ``types`` within ``timeout`` (s), or None. Meanwhile a
+        request for an item of a list uploaded before (not the ``uploading`` one) is
+        answered: a duplicated ``MISSION_COUNT`` that reached the vehicle after the
+        transfer makes it ask for the whole list again, and it refuses every other
+        transfer (ArduPilot ``MAV_MISSION_DENIED``, PX4 ``MAV_MISSION_ERROR``) until
+        it has it or times out (ArduPilot 8 s, PX4 5 s)."""
+        end = time.monotonic() + timeout
+        while (left := end - time.monotonic()) > 0:
+            msg = self.link.recv(types | REQUEST_TYPES, left)
+            if msg is None:
+                return None
+            if msg.get_type() in REQUEST_TYPES and msg.mission_type != uploading:
+                stray = self.served.get(msg.mission_type, [])
+                if 0 <= msg.seq < len(stray):
+                    self._send_item(stray[msg.seq])
+                continue
+            return msg
         return None
 
     def _ack(self, mission_type: int, result: int) -> None:
