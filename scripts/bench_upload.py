@@ -30,7 +30,7 @@ import sitl  # noqa: E402
 from fault_injection import climbing_mission  # noqa: E402
 from lossy_relay import LossyRelay  # noqa: E402
 
-from uavplan.errors import UavplanError, VerificationError  # noqa: E402
+from uavplan.core.errors import UavplanError, VerificationError  # noqa: E402
 from uavplan.link.upload import VIAS, download_mission, upload_mission  # noqa: E402
 from uavplan.link.url import parse_url  # noqa: E402
 from uavplan.link.verify import verify_items  # noqa: E402

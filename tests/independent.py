@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import shapely
 from pymavlink import mavwp
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -81,3 +82,60 @@ def leg_clearance(path: Path, scenario: dict) -> float:
     legs = file_legs(path, path.suffix, scenario["origin"])
     return min(point_segment_distance(np.array(zone["center"], float), a, b) - zone["radius"]
                for a, b in zip(legs[:-1], legs[1:], strict=True) for zone in scenario["nfz"])
+
+
+def column_at(lat, lon, z, origin):
+    """Local (x, y) of the geodetic vertical through (lat, lon) at local height ``z``."""
+    h = origin["alt"]
+    for _ in range(4):
+        p = enu(lat, lon, h, origin["lat"], origin["lon"], origin["alt"])
+        h -= p[2] - z
+    return p[:2]
+
+
+def _height_bands(legs: np.ndarray) -> dict[float, list]:
+    """The legs cut into pieces by 1 m height bands: {band height: [shapely 2D segments]}."""
+    bands: dict[float, list] = {}
+    for a, b in zip(legs[:-1], legs[1:], strict=True):
+        low, high = sorted((a[2], b[2]))
+        for z in range(round(low), round(high) + 1):
+            if b[2] == a[2]:
+                t0, t1 = 0.0, 1.0
+            else:
+                t0, t1 = sorted(((z - 0.5 - a[2]) / (b[2] - a[2]),
+                                 (z + 0.5 - a[2]) / (b[2] - a[2])))
+                t0, t1 = max(t0, 0.0), min(t1, 1.0)
+            if t0 <= t1:
+                p, q = a + t0 * (b - a), a + t1 * (b - a)
+                bands.setdefault(float(z), []).append(shapely.LineString([p[:2], q[:2]]))
+    return bands
+
+
+def _column(lat: float, lon: float, origin: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The geodetic vertical through (lat, lon) in local x, y: (at z = 0, per metre of z).
+    It is a straight line in ECEF, so in ENU too: two points give it exactly."""
+    ground, high = column_at(lat, lon, 0.0, origin), column_at(lat, lon, 100.0, origin)
+    return ground, (high - ground) / 100.0
+
+
+def fence_gaps(doc: dict, legs: np.ndarray, origin: dict) -> list[float]:
+    """Each written fence's least plan-view distance (m) from the polyline ``legs``
+    (local ENU; shapely, exact per segment): negative for a circle a leg enters, 0 for a
+    polygon a leg touches or crosses. The column is taken where the autopilot enforces
+    it, the geodetic vertical over its latitudes and longitudes, at the legs' heights in
+    1 m bands (40 km out the column leans 6 mm per metre of height)."""
+    bands = _height_bands(legs)
+    fence = doc.get("geoFence", {"circles": [], "polygons": []})
+    gaps = []
+    for circle in fence["circles"]:
+        ground, lean = _column(*circle["circle"]["center"], origin)
+        gap = min(float(shapely.distance(shapely.Point(ground + z * lean), pieces).min())
+                  for z, pieces in bands.items())
+        gaps.append(gap - circle["circle"]["radius"])
+    for polygon in fence["polygons"]:
+        columns = [_column(lat, lon, origin) for lat, lon in polygon["polygon"]]
+        ground = np.array([c[0] for c in columns])
+        lean = np.array([c[1] for c in columns])
+        gaps.append(min(float(shapely.distance(shapely.Polygon(ground + z * lean), pieces).min())
+                        for z, pieces in bands.items()))
+    return gaps

@@ -14,6 +14,7 @@ import json
 import math
 import queue
 import time
+from collections import deque
 from typing import Any
 
 from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
@@ -22,7 +23,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from .deadline import Deadline
 
 RECEIVED = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT",
-            "MISSION_ITEM_INT")
+            "MISSION_ITEM_INT", "STATUSTEXT")
+KEPT_TEXTS = 8  # the vehicle's latest STATUSTEXT warnings kept to explain a refusal
 
 
 class DirectMessage:
@@ -87,11 +89,17 @@ class DirectLink:
         self.mav = _Encoder(direct, target)
         self._direct = direct
         self._inbox: queue.Queue[DirectMessage] = queue.Queue()
+        self.texts: deque[str] = deque(maxlen=KEPT_TEXTS)  # vehicle's warnings, oldest first
         self._subscriptions = [direct.subscribe_message(name, self._received)
                                for name in RECEIVED]
 
     def _received(self, message: MavlinkMessage, _user_data: Any) -> None:
-        self._inbox.put(DirectMessage(message))
+        msg = DirectMessage(message)
+        if msg.get_type() == "STATUSTEXT":
+            if msg.severity <= mavlink.MAV_SEVERITY_WARNING:
+                self.texts.append(msg.text)
+            return
+        self._inbox.put(msg)
 
     def recv(self, types: set[str], timeout: float) -> Any | None:
         """The next message of one of ``types`` from the vehicle, or ``None`` after

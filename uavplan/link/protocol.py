@@ -30,7 +30,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import LinkTimeoutError, VehicleRejectedError
+from ..core.errors import LinkTimeoutError, VehicleRejectedError
 from ..mission.item import (
     MAV_MISSION_TYPE_FENCE,
     MAV_MISSION_TYPE_MISSION,
@@ -48,6 +48,7 @@ SILENCE = 3.0  # s: upload: a vehicle silent this long has given up (or the link
 UPLOAD_BACKOFF = 2  # upload: the vehicle re-requests by itself; resend at most every 4 RTOs
 ABORT_RETRY = 3  # upload: after an abort, wait 8 RTOs (at least 0.8 s) for a request
 FINAL_ACK_COPIES = 3  # download: the closing ACK, sent 3 times (0.8 % all lost at 20 %)
+REASON_WAIT = 0.5  # s: after a refusal, for the STATUSTEXT that says why (ArduPilot sends it next)
 # What a vehicle says when it abandons a transfer, or is busy with one (ArduPilot denies
 # while receiving, e.g. a list a duplicated MISSION_COUNT started again): start again.
 ABORTS = {mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_OPERATION_CANCELLED,
@@ -140,6 +141,7 @@ class MissionProtocol:
         kind = KIND[mission_type]
         count = len(items)
         link = self.link
+        link.texts.clear()
         restarts = silent_restarts = 0
         shown = 0
         abort: int | None = None  # the result of an abort not yet followed by a request
@@ -177,7 +179,8 @@ class MissionProtocol:
                 if restarts > RESTARTS or silent_restarts > SILENT_RESTARTS:
                     if abort is not None:
                         raise VehicleRejectedError(
-                            self._nack(kind, abort, last_seq, count, first_index))
+                            self._nack(kind, abort, last_seq, count, first_index)
+                            + self._reason())
                     raise LinkTimeoutError(self._silence(kind, last_seq, count, first_index))
                 self.stats.restarts += 1
                 abort, last_seq, highest, sent_last, retry = None, None, -1, False, 0
@@ -196,7 +199,7 @@ class MissionProtocol:
                     continue  # a duplicate or late item; the vehicle asks again
                 if result not in ABORTS:
                     raise VehicleRejectedError(
-                        self._nack(kind, result, last_seq, count, first_index))
+                        self._nack(kind, result, last_seq, count, first_index) + self._reason())
                 if sent_last and result == mavlink.MAV_MISSION_ERROR:
                     # a vehicle's answer to an item sent again after the transfer ended
                     raise AckLostError(
@@ -416,6 +419,32 @@ class MissionProtocol:
             with suppress(OSError):
                 self._cancel(mission_type)
             raise
+
+    def _reason(self) -> str:
+        """The vehicle's own words for a refusal, e.g. ' (vehicle: "Fence exceeds storage
+        size")': its warnings since the transfer began, or the first within REASON_WAIT."""
+        link = self.link
+        if not link.texts:
+            end = time.monotonic() + min(REASON_WAIT, link.deadline.remaining())
+            while not link.texts and time.monotonic() < end:
+                msg = link.recv({"STATUSTEXT"}, end - time.monotonic())
+                if msg is not None and msg.severity <= mavlink.MAV_SEVERITY_WARNING:
+                    link.texts.append(msg.text)
+        said = "; ".join(dict.fromkeys(link.texts))
+        return f' (vehicle: "{said}")' if said else ""
+
+    def _reason(self) -> str:
+        """The vehicle's own words for a refusal, e.g. ' (vehicle: "Fence exceeds storage
+        size")': its warnings since the transfer began, or the first within REASON_WAIT."""
+        link = self.link
+        if not link.texts:
+            end = time.monotonic() + min(REASON_WAIT, link.deadline.remaining())
+            while not link.texts and time.monotonic() < end:
+                msg = link.recv({"STATUSTEXT"}, end - time.monotonic())
+                if msg is not None and msg.severity <= mavlink.MAV_SEVERITY_WARNING:
+                    link.texts.append(msg.text)
+        said = "; ".join(dict.fromkeys(link.texts))
+        return f' (vehicle: "{said}")' if said else ""
 
     def _out_of_time(self, kind: str) -> str:
         return (f"link timeout: gave up after {self.link.deadline.seconds:g} s"
