@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 import sitl
+from conftest import require_shared
 from scenes import export_straight, zones_beside_line
 from upload_support import fence_circles, uavplan_here
 
@@ -25,10 +26,13 @@ from uavplan.link.url import parse_url
 from uavplan.mission.formats import read_mission, write_mission
 from uavplan.mission.item import MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_MISSION
 
-pytestmark = [
-    pytest.mark.sitl,
-    pytest.mark.skipif(not sitl.available(), reason="SITL builds not in ../shared"),
-]
+pytestmark = pytest.mark.sitl
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _simulators():
+    """The SITL builds from ../shared: missing, these tests skip (fail under CI=true)."""
+    require_shared(*sitl.BUILDS)
 REFUSED = {"ardupilot": (64, 'vehicle: "Fence exceeds storage size"',
                          "ArduPilot Copter holds at most 70 fence items in 560 bytes,"
                          " this fence takes 64 items, 837 bytes"),

@@ -69,6 +69,11 @@ class AckLostError(LinkTimeoutError):
     """Every item was sent but the final ``MISSION_ACK`` never came: read back to know."""
 
 
+class EndRejectedError(AckLostError):
+    """``MAV_MISSION_ERROR`` after the last item: a refusal of the list, unless the
+    read-back shows the vehicle holds it (then it answered a resent item)."""
+
+
 class _Aborted(Exception):
     """The vehicle abandoned a download: ``why`` is the error to raise if no restart is left."""
 
@@ -201,10 +206,11 @@ class MissionProtocol:
                     raise VehicleRejectedError(
                         self._nack(kind, result, last_seq, count, first_index) + self._reason())
                 if sent_last and result == mavlink.MAV_MISSION_ERROR:
-                    # a vehicle's answer to an item sent again after the transfer ended
-                    raise AckLostError(
-                        f"link timeout: the vehicle did not acknowledge the {kind} upload"
-                        f" ({result_name(result)} after the last item)")
+                    # the vehicle's verdict on the whole list (ArduPilot: "Fence exceeds
+                    # storage size"), or its answer to an item sent again after it was done
+                    raise EndRejectedError(
+                        self._nack(kind, result, count - 1, count, first_index)
+                        + self._reason())
                 abort, retry = result, 0  # wait a while: does the vehicle still ask?
                 continue
             if not 0 <= msg.seq < count:

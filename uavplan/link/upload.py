@@ -22,7 +22,7 @@ from ..mission.item import (
 )
 from ..mission.model import Mission
 from .deadline import Deadline
-from .protocol import KIND, AckLostError, LinkStats, Progress
+from .protocol import KIND, AckLostError, EndRejectedError, LinkStats, Progress
 from .storage import FENCE_STORES, fence_shapes
 from .url import LinkUrl
 from .verify import verify_items
@@ -204,6 +204,8 @@ def _upload_verified(
             verify_items(items, from_wire(read_back, family, mission_type)[0], KIND[mission_type],
                          family, mission_type)
         except VerificationError:
+            if isinstance(ack_lost, EndRejectedError):
+                raise VehicleRejectedError(str(ack_lost)) from None
             if not last:
                 continue  # a lossy link can garble a transfer (MAVSDK, duplicated packets)
             if ack_lost is not None:
