@@ -287,6 +287,29 @@ def test_ground_below_zero_is_tolerated_and_ground_time_is_not_judged(tmp_path):
     assert not report.excursions
 
 
+@pytest.mark.parametrize(("ground", "inside"), [(-1.5, True), (-0.75, True), (-3.0, False)])
+def test_standing_in_a_ground_floored_zone_is_reported_apart(tmp_path, ground, inside):
+    """GPS/baro noise puts the standing vehicle up to 2 m below the origin: still inside a
+    ground-floored cylinder's footprint (reported as on the ground, not as an entry), and
+    the bounds floor tolerates the same 2 m."""
+    nfz = [{"shape": "cylinder", "center": [5, 5], "radius": 3, "floor": 0, "ceiling": 4},
+           {"center": [50, 50, 15], "radius": 12}]
+    path = scenario_file(tmp_path, nfz=nfz)
+    log = log_file(tmp_path, [[5, 5, 0], [5, 5, 0.2], [20, 5, 0.2], [20, 5, 10],
+                              [20, 90, 10], [95, 90, 10], [95, 90, 0]],
+                   ground=ground, home_alt=488.0 + ground)
+    result = run(log, path)
+    stays = [x for x in result.stdout.splitlines() if x.startswith("on the ground inside")]
+    assert len(stays) == int(inside)
+    if inside:
+        assert result.exit_code == 0, result.output
+        assert stays[0].startswith("on the ground inside nfz[0]'s footprint t=3.0..")
+        assert "bounds: inside throughout" in result.stdout
+    else:  # 3 m below: the judged part starts and ends 0.5 m up, 2.5 m below the box floor
+        assert result.exit_code == 4, result.output
+        assert "track leaves the bounds" in result.stderr and "enters" not in result.output
+
+
 def test_deeper_below_ground_is_reported(tmp_path):
     path = scenario_file(tmp_path)
     log = log_file(tmp_path, [[5, 5, 0], [5, 5, 10], [5, 90, 10], [95, 90, 10], [95, 90, 0]],
@@ -404,13 +427,27 @@ def test_a_log_without_positions_names_the_message(tmp_path, monkeypatch):
     _one_error_line(run(nofix, IRCHEL), "nofix.ulg", "vehicle_global_position", "no fix")
 
 
-def test_a_reboot_inside_the_log_is_refused(tmp_path, monkeypatch):
+@pytest.mark.parametrize("suffix", [".tlog", ".bin"])
+def test_a_reboot_splits_the_log_into_flights_each_judged(tmp_path, monkeypatch, suffix):
+    """Two flights in one log, the clock restarting between them: each judged, exit = worst."""
     monkeypatch.chdir(ROOT)
-    flight = fixture_flight("clean")
-    flight[600:, 0] -= flight[600, 0] - 2.0  # boots again: time since boot starts over
-    log = tmp_path / "reboot.bin"
-    write_dataflash(log, flight)
-    _one_error_line(run(log, IRCHEL), "reboot.bin", "rebooted")
+    clean, bad = fixture_flight("clean"), fixture_flight("nfz")
+    bad[:, 0] -= bad[0, 0] - 1.5  # boots again: time since boot starts over at 1.5 s
+    both = tmp_path / f"two{suffix}"
+    WRITERS[suffix](both, np.vstack([clean, bad]))
+    result = run(both, IRCHEL)
+    assert result.exit_code == 4, result.output
+    heads = [x for x in result.stdout.splitlines() if x.startswith(str(both))]
+    assert [h.split(": ")[1] for h in heads] == ["flight 1 of 2", "flight 2 of 2"]
+    unsafe = [x for x in result.stdout.splitlines() if x.startswith("UNSAFE")]
+    assert unsafe and all(x.startswith("UNSAFE flight 2: track enters nfz[") for x in unsafe)
+    twice = tmp_path / f"twice{suffix}"
+    again = clean.copy()
+    again[:, 0] -= again[0, 0] - 1.5
+    WRITERS[suffix](twice, np.vstack([clean, again]))
+    result = run(twice, IRCHEL)
+    assert result.exit_code == 0, result.output
+    assert result.stdout.count("bounds: inside throughout") == 2
 
 
 def test_positions_of_a_second_system_are_ignored(tmp_path, monkeypatch):
