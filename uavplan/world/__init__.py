@@ -1,0 +1,1 @@
+"""The world a plan is made in: scenario, zones, geodesy, terrain."""

@@ -1,0 +1,225 @@
+"""Elevation files -> post grids: SRTM ``.hgt``/``.hgt.zip``, GeoTIFF (any CRS), ArduPilot
+terrain ``.DAT``.
+
+Every reader gives :class:`Grid` objects: a 2D array of *posts* (heights in metres
+above mean sea level as the file gives them; NaN where the file has a void or no data)
+and the map from WGS84 latitude/longitude (degrees) to fractional (row, column) post
+indices. Nothing is interpolated or filled here: unknown ground stays NaN.
+
+* SRTM: 1201² (3″) or 3601² (1″) big-endian int16 posts named after their SW corner
+  (``N47E008``), row 0 at the north edge, voids -32768.
+* GeoTIFF: read and located by rasterio (GDAL); pixel centres are the posts; lat/lon
+  go to the file's CRS by :func:`rasterio.warp.transform` (PROJ). A file without a CRS,
+  or with one PROJ cannot transform to WGS84, is refused.
+* ArduPilot ``.DAT`` (AP_Terrain's SD-card database): 2048-byte blocks of 28 x 32 posts
+  (``height[x][y]``, x north, y east), 7 x 8 sub-grids of 4 x 4 whose filled ones the
+  ``bitmap`` marks (bit ``gx*8 + gy``), CRC16-XMODEM over the 1821-byte record with the
+  crc field zero. A block's posts sit ``spacing`` metres apart north and east of its SW
+  post (``lat``, ``lon``), measured like ``Location::get_distance_NE`` (1e-7 degree =
+  0.011131884502145034 m, east scaled by the cosine of the mean latitude): AP_Terrain
+  finds a point's post in its block that way. Checked here against the SRTM tile it was
+  made from (max 1.0 m apart at its posts).
+"""
+
+from __future__ import annotations
+
+import binascii
+import math
+import re
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+HGT_VOID = -32768
+_HGT_SIZES = {1201: "3″", 3601: "1″"}
+_HGT_NAME = re.compile(r"([NS])(\d{2})([EW])(\d{3})", re.IGNORECASE)
+MAX_DEM_BYTES = 512 * 2**20  # a file larger than this is refused, not read
+
+# AP_Terrain (libraries/AP_Terrain/AP_Terrain.h)
+AP_BLOCK_BYTES = 2048
+AP_RECORD_BYTES = 1821  # the packed grid_block before its padding
+AP_ROWS, AP_COLS = 28, 32  # TERRAIN_GRID_BLOCK_SIZE_X (north), _Y (east)
+AP_STEP_ROWS, AP_STEP_COLS = 24, 28  # TERRAIN_GRID_BLOCK_SPACING_X, _Y
+AP_METRES_PER_E7 = 0.011131884502145034  # LOCATION_SCALING_FACTOR
+_AP_BLOCK = np.dtype([("bitmap", "<u8"), ("lat", "<i4"), ("lon", "<i4"), ("crc", "<u2"),
+                      ("version", "<u2"), ("spacing", "<u2"),
+                      ("height", "<i2", (AP_ROWS, AP_COLS)), ("grid_idx_x", "<u2"),
+                      ("grid_idx_y", "<u2"), ("lon_degrees", "<i2"), ("lat_degrees", "i1"),
+                      ("pad", "V", AP_BLOCK_BYTES - AP_RECORD_BYTES)])
+
+
+class TerrainError(InputError):
+    """An elevation file is missing, unreadable, of unknown format or unusable (exit 2)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """Posts of one elevation raster: ``heights`` (rows, cols) m AMSL, NaN = unknown;
+    ``to_index(lat, lon)`` (degree arrays) gives fractional (row, col) post indices."""
+
+    name: str
+    heights: np.ndarray
+    to_index: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+    @cached_property
+    def cell_high(self) -> np.ndarray:
+        """(rows-1, cols-1): the highest of each cell's 4 corner posts, NaN if any is
+        unknown (a cell's bilinear surface never rises above it)."""
+        h = self.heights
+        return np.maximum(np.maximum(h[:-1, :-1], h[1:, :-1]), np.maximum(h[:-1, 1:], h[1:, 1:]))
+
+    @cached_property
+    def cell_low(self) -> np.ndarray:
+        """(rows-1, cols-1): the lowest of each cell's 4 corner posts, NaN if any is unknown."""
+        h = self.heights
+        return np.minimum(np.minimum(h[:-1, :-1], h[1:, :-1]), np.minimum(h[:-1, 1:], h[1:, 1:]))
+
+
+def read_grids(path: str | Path) -> list[Grid]:
+    """The grids of one elevation file, chosen by its name: ``.hgt``, ``.hgt.zip``,
+    ``.tif``/``.tiff``, ``.dat`` (any case). Faults raise :class:`TerrainError`."""
+    path = Path(path)
+    name = path.name.lower()
+    if not path.is_file():
+        what = "is a folder" if path.is_dir() else "no such file"
+        raise TerrainError(f"{path}: cannot read terrain: {what}")
+    if path.stat().st_size > MAX_DEM_BYTES:
+        raise TerrainError(f"{path}: cannot read terrain: {path.stat().st_size:,} bytes,"
+                           f" more than the {MAX_DEM_BYTES:,} accepted")
+    if name.endswith(".hgt.zip"):
+        return [_hgt_zip(path)]
+    if name.endswith(".hgt"):
+        return [_hgt(path.read_bytes(), path.name, str(path))]
+    if name.endswith((".tif", ".tiff")):
+        return [_geotiff(path)]
+    if name.endswith(".dat"):
+        return _ap_terrain(path)
+    raise TerrainError(f"{path}: unknown terrain format (use .hgt, .hgt.zip, .tif, .tiff or"
+                       " ArduPilot .DAT)")
+
+
+def _hgt_zip(path: Path) -> Grid:
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = [m for m in archive.infolist() if m.filename.lower().endswith(".hgt")]
+            if len(members) != 1:
+                raise TerrainError(f"{path}: a .hgt.zip must hold exactly one .hgt file"
+                                   f" (holds {len(members)})")
+            if members[0].file_size > MAX_DEM_BYTES:
+                raise TerrainError(f"{path}: {members[0].filename} unpacks to"
+                                   f" {members[0].file_size:,} bytes, too large")
+            data = archive.read(members[0])
+    except (zipfile.BadZipFile, OSError, EOFError) as err:
+        raise TerrainError(f"{path}: cannot read terrain: not a valid zip file ({err})") from None
+    return _hgt(data, Path(members[0].filename).name, str(path))
+
+
+def _hgt(data: bytes, filename: str, where: str) -> Grid:
+    """An SRTM tile: its SW corner from ``filename``, its resolution from its size."""
+    match = _HGT_NAME.match(filename)
+    if match is None:
+        raise TerrainError(f"{where}: an SRTM file must be named after its SW corner, e.g."
+                           f" N47E008.hgt (got {filename!r})")
+    side = math.isqrt(len(data) // 2)
+    if side not in _HGT_SIZES or side * side * 2 != len(data):
+        raise TerrainError(f"{where}: {len(data):,} bytes is not an SRTM tile (1201² or 3601²"
+                           " 16-bit posts)")
+    south = int(match[2]) * (1 if match[1].upper() == "N" else -1)
+    west = int(match[4]) * (1 if match[3].upper() == "E" else -1)
+    posts = np.frombuffer(data, ">i2").reshape(side, side).astype(float)
+    posts[posts == HGT_VOID] = np.nan
+    step = 1.0 / (side - 1)
+
+    def to_index(lat, lon):
+        return (south + 1.0 - np.asarray(lat)) / step, (np.asarray(lon) - west) / step
+
+    return Grid(filename, posts, to_index)
+
+
+def _geotiff(path: Path) -> Grid:
+    import rasterio
+    from affine import Affine
+    from rasterio.errors import RasterioError
+    from rasterio.warp import transform as warp
+
+    try:
+        with rasterio.open(path) as dataset:
+            crs, affine = dataset.crs, dataset.transform
+            band = dataset.read(1, masked=True).astype(float)
+    except RasterioError as err:
+        raise TerrainError(f"{path}: cannot read terrain: not a readable GeoTIFF"
+                           f" ({str(err).splitlines()[0]})") from None
+    if crs is None:
+        raise TerrainError(f"{path}: the GeoTIFF has no CRS: its posts cannot be placed")
+    posts = band.filled(np.nan)
+    posts[~np.isfinite(posts)] = np.nan
+    centre = ~(affine * Affine.translation(0.5, 0.5))  # CRS (x, y) -> post (col, row)
+    rows, cols = posts.shape
+    mid_x, mid_y = affine * (cols / 2.0, rows / 2.0)
+    try:
+        lon, lat = warp(crs, "EPSG:4326", [mid_x], [mid_y])
+        back_x, back_y = warp("EPSG:4326", crs, lon, lat)
+        ok = all(np.isfinite([lon[0], lat[0], back_x[0], back_y[0]]))
+    except (RasterioError, ValueError) as err:
+        ok, lon, lat = False, [err], [None]
+    if not ok:
+        raise TerrainError(f"{path}: its CRS ({crs.to_string() or 'unnamed'}) has no"
+                           " transform to WGS84 latitude/longitude")
+
+    def to_index(lat, lon):
+        lat, lon = np.atleast_1d(np.asarray(lat, float)), np.atleast_1d(np.asarray(lon, float))
+        x, y = warp("EPSG:4326", crs, lon.ravel(), lat.ravel())
+        col, row = centre * (np.asarray(x), np.asarray(y))
+        return np.reshape(row, lat.shape), np.reshape(col, lat.shape)
+
+    return Grid(path.name, posts, to_index)
+
+
+def _ap_terrain(path: Path) -> list[Grid]:
+    """Each filled block of an AP_Terrain tile file as its own grid (blocks overlap by one
+    4 x 4 sub-grid; the mosaic takes either)."""
+    data = path.read_bytes()
+    if not data or len(data) % AP_BLOCK_BYTES:
+        raise TerrainError(f"{path}: {len(data):,} bytes is not an ArduPilot terrain file"
+                           f" (whole {AP_BLOCK_BYTES}-byte blocks)")
+    raw = np.frombuffer(data, np.uint8).reshape(-1, AP_BLOCK_BYTES)
+    blocks = raw.view(_AP_BLOCK)[:, 0]
+    filled = np.flatnonzero((blocks["bitmap"] != 0) & (blocks["version"] == 1))
+    if not len(filled):
+        raise TerrainError(f"{path}: the ArduPilot terrain file holds no filled block")
+    bit = (np.arange(AP_ROWS)[:, None] // 4) * 8 + np.arange(AP_COLS)[None, :] // 4
+    grids = []
+    for k in filled:
+        record = bytearray(raw[k, :AP_RECORD_BYTES].tobytes())
+        record[16:18] = b"\0\0"
+        block = blocks[k]
+        if binascii.crc_hqx(bytes(record), 0) != int(block["crc"]):
+            raise TerrainError(f"{path}: block {k} fails its CRC: the file is damaged")
+        if block["spacing"] == 0:
+            raise TerrainError(f"{path}: block {k} has a grid spacing of 0 m")
+        known = (int(block["bitmap"]) >> bit) & 1 == 1
+        posts = np.where(known, block["height"].astype(float), np.nan)
+        grids.append(Grid(f"{path.name} block {k}", posts,
+                          _block_index(block["lat"] * 1e-7, block["lon"] * 1e-7,
+                                       float(block["spacing"]))))
+    return grids
+
+
+def _block_index(lat0: float, lon0: float, spacing: float):
+    """AP_Terrain's post index in a block whose SW post is at ``lat0``, ``lon0`` (degrees):
+    ``Location::get_distance_NE`` from that corner over ``spacing`` metres."""
+
+    def to_index(lat, lon):
+        lat, lon = np.asarray(lat, float), np.asarray(lon, float)
+        north = (lat - lat0) * 1e7 * AP_METRES_PER_E7
+        scale = np.clip(np.cos(np.radians((lat + lat0) / 2.0)), 0.01, 1.0)
+        east = (lon - lon0) * 1e7 * AP_METRES_PER_E7 * scale
+        return north / spacing, east / spacing
+
+    return to_index
