@@ -159,15 +159,15 @@ def _geotiff(path: Path) -> Grid:
         raise TerrainError(f"{path}: the GeoTIFF has no CRS: its posts cannot be placed")
     posts = band.filled(np.nan)
     posts[~np.isfinite(posts)] = np.nan
-    centre = ~(affine * Affine.translation(0.5, 0.5))  # CRS (x, y) -> post (col, row)
+    centre = ~(affine @ Affine.translation(0.5, 0.5))  # CRS (x, y) -> post (col, row)
     rows, cols = posts.shape
-    mid_x, mid_y = affine * (cols / 2.0, rows / 2.0)
+    mid_x, mid_y = affine @ (cols / 2.0, rows / 2.0)
     try:
         lon, lat = warp(crs, "EPSG:4326", [mid_x], [mid_y])
         back_x, back_y = warp("EPSG:4326", crs, lon, lat)
         ok = all(np.isfinite([lon[0], lat[0], back_x[0], back_y[0]]))
-    except (RasterioError, ValueError) as err:
-        ok, lon, lat = False, [err], [None]
+    except Exception:  # GDAL's CPLE_* errors (not public) when PROJ finds no operation
+        ok = False
     if not ok:
         raise TerrainError(f"{path}: its CRS ({crs.to_string() or 'unnamed'}) has no"
                            " transform to WGS84 latitude/longitude")
@@ -175,7 +175,7 @@ def _geotiff(path: Path) -> Grid:
     def to_index(lat, lon):
         lat, lon = np.atleast_1d(np.asarray(lat, float)), np.atleast_1d(np.asarray(lon, float))
         x, y = warp("EPSG:4326", crs, lon.ravel(), lat.ravel())
-        col, row = centre * (np.asarray(x), np.asarray(y))
+        col, row = centre @ (np.asarray(x), np.asarray(y))
         return np.reshape(row, lat.shape), np.reshape(col, lat.shape)
 
     return Grid(path.name, posts, to_index)
