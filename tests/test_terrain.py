@@ -8,9 +8,6 @@ import zipfile
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from dem_reference import (
     SHARED_DEM,
     dat_blocks,
@@ -20,6 +17,9 @@ from dem_reference import (
     local_to_geodetic,
     tiff_height,
 )
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from uavplan.scenario import Origin
 from uavplan.world.terrain import Terrain
 from uavplan.world.terrain_files import TerrainError, read_grids
