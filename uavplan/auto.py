@@ -80,6 +80,10 @@ def plan(scenario, algorithm=None, particles=None, iterations=None, seed=None, h
 def plan_auto(scenario, progress=None):
     """Plan ``scenario`` (planner settings already applied, climb and landing checked) with
     the default pipeline; a :class:`~uavplan.result.PlanResult`, ``algorithm`` ``"auto"``."""
+    if scenario.terrain is not None:
+        from .planning.terrain_route import plan_terrain
+
+        return plan_terrain(scenario, progress)
     from .columns import Columns
 
     began = time.perf_counter()

@@ -57,11 +57,22 @@ def home_point(scenario: Scenario) -> np.ndarray:
     """Home in local ENU metres: the geodetic vertical through the start at z = 0.
 
     Within a few kilometres of the origin this is (start.x, start.y, 0) to a
-    millimetre; 40 km out it is 0.9 m from it for a 140 m high start.
+    millimetre; 40 km out it is 0.9 m from it for a 140 m high start. With terrain,
+    home is on the DEM ground under the start instead (its height above that ground
+    measured along the vertical).
     """
     start = scenario.start
     up = geodetic_up(start[None], scenario)[0]
+    if scenario.terrain is not None:
+        return start - _height_above(start, scenario.terrain.start_ground, scenario) * up
     return start - (start[2] / up[2]) * up
+
+
+def _height_above(point: np.ndarray, ground: float, scenario: Scenario) -> float:
+    """How far (m) local ``point`` is above the height ``ground`` m AMSL."""
+    from .geodesy import local2geodetic
+
+    return float(local2geodetic(point[None], scenario.origin)[0, 2]) - ground
 
 
 def climb_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -70,9 +81,14 @@ def climb_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 
 def landing_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The landing descent (top, bottom), local ENU m: the goal down to home's height."""
+    """The landing descent (top, bottom), local ENU m: the goal down to home's height
+    (with terrain: down to the DEM ground under the goal)."""
     from .geodesy import local2geodetic
 
+    if scenario.terrain is not None:
+        goal = scenario.goal.astype(float)
+        drop = _height_above(goal, scenario.terrain.goal_ground, scenario)
+        return goal, goal - drop * geodetic_up(goal[None], scenario)[0]
     geo = local2geodetic(np.vstack([home_point(scenario), scenario.goal]), scenario.origin)
     goal = scenario.goal.astype(float)
     drop = geo[1, 2] - geo[0, 2]  # geodetic height of the goal above home

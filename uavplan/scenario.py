@@ -112,6 +112,9 @@ class Scenario:
     airspace_note: str = ""  # how many zones the zone files gave, and how many were kept
     # zone i's name (None: unnamed), in the order of ``zones``; () when none is named
     zone_names: tuple[str | None, ...] = ()
+    # the ground and the band above it to keep (uavplan.world.terrain_scene.TerrainSetting);
+    # None: flat ground at z = 0
+    terrain: Any = None
 
     def __post_init__(self) -> None:
         if self.zones is None:
@@ -139,7 +142,7 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """The scenario as the JSON-ready dict :func:`parse_scenario` accepts."""
-        return {
+        out = {
             "name": self.name,
             "origin": {"lat": self.origin.lat, "lon": self.origin.lon, "alt": self.origin.alt},
             "bounds": {"min": self.bounds_min.tolist(), "max": self.bounds_max.tolist()},
@@ -155,6 +158,11 @@ class Scenario:
                 if getattr(self.planner, f.name) is not None
             },
         }
+        if self.terrain is not None:  # start and goal z are heights above the ground again
+            out["start"] = [*self.start[:2].tolist(), self.terrain.start_agl]
+            out["goal"] = [*self.goal[:2].tolist(), self.terrain.goal_agl]
+            out["terrain"] = self.terrain.to_dict()
+        return out
 
     def with_planner(self, **changes: Any) -> Scenario:
         """A copy whose planner settings have ``changes`` (``None`` values ignored)."""
@@ -164,28 +172,31 @@ class Scenario:
         return replace(self, planner=settings)
 
 
-_KEYS = {"name", "origin", "bounds", "start", "goal", "nfz", "clearance", "planner", "airspace"}
+_KEYS = {"name", "origin", "bounds", "start", "goal", "nfz", "clearance", "planner", "airspace",
+         "terrain"}
 _REQUIRED = ("origin", "bounds", "start", "goal")
 
 
 def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
-                  ignore: tuple[str, ...] = ()) -> Scenario:
+                  ignore: tuple[str, ...] = (), terrain: tuple = ()) -> Scenario:
     """Read and validate a scenario JSON file.
 
     ``airspace`` adds zone files (ED-269 or GeoJSON, :mod:`uavplan.airspace`) to those
     the scenario's ``airspace`` list names (relative to the scenario file); ``at`` (an
-    aware datetime) and ``ignore`` (restrictions) filter their zones.
+    aware datetime) and ``ignore`` (restrictions) filter their zones. ``terrain`` adds
+    elevation files to the ``terrain`` section's (:mod:`uavplan.world.terrain_scene`).
     """
     path = Path(path)
     text = read_input(path, "scenario", ScenarioError)
     if not text.strip():
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
     return parse_scenario(_Validator(str(path)).decode(text), source=str(path),
-                          airspace=airspace, at=at, ignore=ignore)
+                          airspace=airspace, at=at, ignore=ignore, terrain=terrain)
 
 
 def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
-                   at: Any = None, ignore: tuple[str, ...] = ()) -> Scenario:
+                   at: Any = None, ignore: tuple[str, ...] = (),
+                   terrain: tuple = ()) -> Scenario:
     """Validate a decoded scenario dict; see the module docstring for the format."""
     v = _Validator(source)
     if not isinstance(data, dict):
@@ -236,9 +247,18 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
     names = zone_names(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
 
-    points = {}
+    points = {key: v.vec3(data[key], key) for key in ("start", "goal")}
+    ground = None
+    if "terrain" in data:
+        from .world.terrain_scene import parse_terrain
+
+        ground, points["start"], points["goal"] = parse_terrain(
+            v, data["terrain"], source, Origin(lat, lon, alt), bmin, bmax, points["start"],
+            points["goal"], tuple(terrain))
+    elif terrain:
+        v.fail("terrain", "--terrain needs a \"terrain\" section giving min_agl")
     for key in ("start", "goal"):
-        p = v.vec3(data[key], key)
+        p = points[key]
         if np.any(p < bmin) or np.any(p > bmax):
             v.fail(key, f"{_fmt(p)} is outside the bounds {_fmt(bmin)}..{_fmt(bmax)}")
         if zones.count:
@@ -275,6 +295,7 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
         zones=zones,
         airspace_note=note,
         zone_names=names,
+        terrain=ground,
     )
 
 

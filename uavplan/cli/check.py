@@ -5,13 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+import numpy as np
 
 from ..errors import UnsafeMissionError
 from ..mission.formats import read_mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..scenario import load_scenario
-from .common import FiniteRange, airspace_options, load_with_airspace, report_errors
+from .common import FiniteRange, airspace_options, load_with_airspace, report_errors, terrain_option
 
 
 @click.command("check")
@@ -23,8 +24,10 @@ from .common import FiniteRange, airspace_options, load_with_airspace, report_er
               f" {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g},"
               f" other {TRACK_MARGINS['generic']:g}].")
 @airspace_options
+@terrain_option
 @report_errors
-def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_restriction):
+def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_restriction,
+                  terrain):
     """Check the straight legs of MISSION (.plan or .waypoints) against SCENARIO.
 
     Every leg from home through the last item is judged with the exact
@@ -42,9 +45,11 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
     loaded = read_mission(mission)
     margin = track_margin(loaded.firmware, track_margin_m)
     zones = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet=False,
-                               loader=load_scenario)
+                               loader=load_scenario, terrain=terrain)
     report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
+    if report.terrain is not None:
+        click.echo(terrain_summary(report, zones.terrain))
     for note in report.notes:
         click.echo(f"note: {note}")
     problems = report.problems()
@@ -69,3 +74,17 @@ def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0
         clearance += f" ({report.required - margin:g} m clearance + {margin:g} m track margin)"
     return (f"{path}: {item_count} items, {len(route.points) - 1} legs, {route.length:.2f} m;"
             f" {clearance}")
+
+
+def terrain_summary(report: SafetyReport, setting) -> str:
+    """The lowest and highest height above ground (m) over the judged legs, with the legs."""
+    legs, route = report.terrain.legs, report.route
+    judged = ~report.terrain.exempt
+    if not judged.any():
+        return f"terrain: no leg judged (only the climb and the descent); {setting.band_note()}"
+    low = int(np.nanargmin(np.where(judged, legs.min_agl, np.nan)))
+    high = int(np.nanargmax(np.where(judged, legs.max_agl, np.nan)))
+    return (f"terrain: min AGL {legs.min_agl[low]:.2f} m (leg {route.leg_name(low)}),"
+            f" max AGL {legs.max_agl[high]:.2f} m (leg {route.leg_name(high)});"
+            f" band {setting.band_note()} (legs judged against the highest and lowest DEM"
+            " post of every cell their footprint touches)")

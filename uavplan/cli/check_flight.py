@@ -15,7 +15,7 @@ from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
 from ..scenario import load_scenario
 from ..track_check import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
-from .common import airspace_options, load_with_airspace, report_errors
+from .common import airspace_options, load_with_airspace, report_errors, terrain_option
 
 
 @click.command("check-flight")
@@ -29,9 +29,10 @@ from .common import airspace_options, load_with_airspace, report_errors
                    " the home altitude (the mission's home, else the scenario's origin.alt).")
 @click.option("-q", "--quiet", is_flag=True, help="No report: only the exit code and errors.")
 @airspace_options
+@terrain_option
 @report_errors
 def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace, at_time,
-                         ignore_restriction):
+                         ignore_restriction, terrain):
     """Check the track flown in LOG (.tlog, .bin or .ulg) against SCENARIO.
 
     LOG is a MAVLink telemetry log (GLOBAL_POSITION_INT), an ArduPilot DataFlash
@@ -61,7 +62,7 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
           --airspace missions/airspace/irchel-ed269.json --at 2026-07-01T10:00Z
     """
     loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
-                                         quiet, loader=load_scenario)
+                                         quiet, loader=load_scenario, terrain=terrain)
     track = read_track(log)
     route = None
     home_alt = None

@@ -84,10 +84,20 @@ def airspace_options(command):
         help="ED-269 or GeoJSON zone file to add to the scenario's zones (repeatable).")(command)
 
 
+def terrain_option(command):
+    """``--terrain FILE`` (repeatable): elevation files added to the scenario's."""
+    return click.option(
+        "--terrain", "terrain", multiple=True, type=click.Path(path_type=Path), metavar="FILE",
+        help="Elevation file (.hgt, .hgt.zip, GeoTIFF, ArduPilot .DAT) to add to the"
+        " scenario's terrain files (repeatable; the scenario's terrain section gives"
+        " min_agl).")(command)
+
+
 def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
-                       loader: Callable[..., Any] | None = None):
-    """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
-    :func:`uavplan.scenario.load_scenario`); prints their summary."""
+                       loader: Callable[..., Any] | None = None, terrain=()):
+    """The scenario with its and ``--airspace``'s zone files and ``--terrain``'s elevation
+    files (read by ``loader``, default :func:`uavplan.scenario.load_scenario`); prints
+    their summary."""
     if loader is None:
         from ..scenario import load_scenario as loader
 
@@ -96,7 +106,9 @@ def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, qu
         from ..airspace import parse_time
 
         at = parse_time(at_time)
-    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction))
+    extra = {"terrain": tuple(terrain)} if terrain else {}
+    loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction),
+                    **extra)
     if loaded.airspace_note and not quiet:
         click.echo(loaded.airspace_note, err=True)
     return loaded

@@ -25,7 +25,14 @@ from ..scenario import (
     PLANNER_LIMITS,
     PLANNER_MINIMA,
 )
-from .common import FiniteRange, airspace_options, load_with_airspace, progress_bar, report_errors
+from .common import (
+    FiniteRange,
+    airspace_options,
+    load_with_airspace,
+    progress_bar,
+    report_errors,
+    terrain_option,
+)
 from .upload import upload_and_report
 
 OUTPUT_SUFFIXES = (".json", *WRITABLE_SUFFIXES)
@@ -85,10 +92,12 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
               help="Then upload the mission to a vehicle and verify it (see uavplan upload).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @airspace_options
+@terrain_option
 @report_errors
 def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
                  end, speed, acceptance_radius, tolerance, max_items, geofence, firmware,
-                 track_margin_m, plot, quiet, upload_url, airspace, at_time, ignore_restriction):
+                 track_margin_m, plot, quiet, upload_url, airspace, at_time, ignore_restriction,
+                 terrain):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
     A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
@@ -124,7 +133,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         raise InputError("--geofence needs a .plan output: only QGroundControl plans hold a fence")
     if plot is not None and plot.suffix.lower() != ".png":
         raise InputError(f"{plot}: --plot writes PNG: name the file .png")
-    loaded = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet)
+    loaded = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet,
+                                terrain=terrain)
     margin = 0.0
     if suffix not in (None, ".json"):
         margin = track_margin(firmware, track_margin_m)

@@ -73,7 +73,12 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     itself cannot be flown as straight legs.
     """
     _check_settings(settings)
-    if scenario.start[2] <= 0.0:
+    if scenario.terrain is not None and scenario.terrain.start_agl <= 0.0:
+        raise InputError(
+            f"{scenario.source}: start: {scenario.terrain.start_agl:g} m above the ground is on"
+            " the ground; a mission needs a takeoff height above home (z > 0)"
+        )
+    if scenario.terrain is None and scenario.start[2] <= 0.0:
         raise InputError(
             f"{scenario.source}: start: z = {scenario.start[2]:g} m is on the ground;"
             " a mission needs a takeoff altitude above home (z > 0)"

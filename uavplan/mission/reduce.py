@@ -5,7 +5,9 @@ whose chord ``path[i] -> path[j]``
 
 * passes within ``tolerance`` m of every sample between them,
 * clears every NFZ surface by ``clearance + margin`` m (exact segment-sphere distance),
-* has both ends inside the bounds (a box is convex, so then the whole chord is).
+* has both ends inside the bounds (a box is convex, so then the whole chord is),
+* with terrain, keeps the height band above the ground
+  (:meth:`uavplan.world.terrain_scene.TerrainSetting.judge`).
 
 Candidates are judged in blocks of ``_BLOCK`` chords with one matrix product each;
 the search from ``i`` stops at the first block in which no chord meets the tolerance.
@@ -47,6 +49,8 @@ def _farthest_reach(
         close = _max_deviation(path, i, ends) <= tolerance
         ok = close & _inside(path[ends], scenario)
         ok[ok] = _clear(path[i], path[ends[ok]], scenario, margin)
+        if scenario.terrain is not None and ok.any():
+            ok[ok] = _keeps_band(path[i], path[ends[ok]], scenario, margin)
         if ok.any():
             best = int(ends[ok][-1])
         if not close.any():
@@ -91,6 +95,15 @@ def _clear(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float) -
         return np.ones(len(ends), dtype=bool)
     starts = np.broadcast_to(a, ends.shape)
     return np.all(scenario.zones.take(near).clearance(starts, ends) >= reach, axis=1)
+
+
+def _keeps_band(a: np.ndarray, ends: np.ndarray, scenario: Scenario, margin: float
+                ) -> np.ndarray:
+    """Whether each chord ``a -> ends[k]`` keeps the terrain band (footprint widened by
+    clearance + margin; the climb over the start and descent over the goal exempt)."""
+    starts = np.broadcast_to(a, ends.shape)
+    band = scenario.terrain.judge(starts, ends, scenario.clearance + margin)
+    return ~(band.low | band.high)
 
 
 def _inside(points: np.ndarray, scenario: Scenario) -> np.ndarray:

@@ -22,6 +22,7 @@ altitudes are taken above the mission's planned home altitude.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
@@ -130,6 +131,7 @@ class SafetyReport:
     required: float  # the scenario's clearance, m
     notes: list[str] = field(default_factory=list)  # flown but not checked (the RTL return)
     zone_names: tuple[str | None, ...] = ()  # the scenario's, for messages (zone_label)
+    terrain: Any = None  # the legs against the height band (terrain_scene.LegBand), or None
 
     def zone_label(self, i: int) -> str:
         """``nfz[i]``, or ``nfz[i] "name"`` for a named zone."""
@@ -242,9 +244,42 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
                             f" {_fmt(scenario.bounds_min)}..{_fmt(scenario.bounds_max)}",
                 ))
                 break
+    band = None
+    if scenario.terrain is not None and n_legs:
+        band = _terrain_verdict(route, scenario, violations)
     notes = [] if route.return_seq is None else [_return_note(route, scenario)]
     return SafetyReport(route, clearance, nearest, violations, scenario.clearance, notes,
-                        scenario.zone_names)
+                        scenario.zone_names, band)
+
+
+def _terrain_verdict(route: FlownRoute, scenario: Scenario, violations: list) -> Any:
+    """Every airborne leg against the scenario's height band (footprints widened by the
+    clearance); a violation per leg outside it. Unknown ground under a leg is bad input
+    (exit 2), naming where."""
+    setting = scenario.terrain
+    a, b = route.points[:-1], route.points[1:]
+    spots = route.points[[1, -2], :2]  # where this mission climbs and where it comes down
+    band = setting.judge(a, b, scenario.clearance,
+                         exempt=~route.airborne | setting.exempt(a, b, spots))
+    for k in np.flatnonzero(band.unknown):
+        where = band.legs.unknown[k]
+        lat, lon = setting.model.latlon(where[None])
+        raise InputError(
+            f"leg {route.leg_name(k)}: over unknown ground at ({where[0]:.0f}, {where[1]:.0f})"
+            f" m, {lat[0]:.5f} N {lon[0]:.5f} E: no elevation file covers it, or a void")
+    for k in np.flatnonzero(band.low):
+        at = band.legs.low_at[k]
+        violations.append(LegViolation(
+            leg=route.leg_name(k), nfz=None, clearance=float("nan"),
+            message=f"leg {route.leg_name(k)}: {band.legs.min_agl[k]:.2f} m above the highest"
+                    f" ground near {_fmt(at[:2])}, below min_agl {setting.min_agl:g} m"))
+    for k in np.flatnonzero(band.high):
+        at = band.legs.high_at[k]
+        violations.append(LegViolation(
+            leg=route.leg_name(k), nfz=None, clearance=float("nan"),
+            message=f"leg {route.leg_name(k)}: {band.legs.max_agl[k]:.2f} m above the lowest"
+                    f" ground near {_fmt(at[:2])}, above max_agl {setting.max_agl:g} m"))
+    return band
 
 
 def ensure_safe(mission: Mission, scenario: Scenario) -> SafetyReport:

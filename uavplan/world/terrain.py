@@ -11,11 +11,12 @@ never above the highest of those posts nor below the lowest. A leg is judged aga
 every cell its footprint touches — the plan-view capsule of ``radius`` m about it —
 so ``high`` (the highest post of those cells) bounds the ground from above and
 ``low`` from below wherever the leg can be. A leg is cut into pieces at most
-:attr:`Terrain.step` m long in plan view; each piece's capsule is held in a box (the
-capsule's ellipse in index space, measured by the local Jacobian of the index map,
-1 % wider) about its midpoint, and every cell the box touches counts. Unknown ground
-(a void post, or no grid at all) is NaN and is never filled in: a piece any part of
-whose box no single grid covers with known posts is unknown.
+:attr:`Terrain.step` m long in plan view (a tenth of the post spacing); each piece's
+capsule is held in a box (the capsule's ellipse in index space, measured by the local
+Jacobian of the index map, 1 % wider) about its midpoint, and every cell the box
+touches counts. Unknown ground (a void post, or no grid at all) is NaN and is never
+filled in: a piece any part of whose box no single grid covers with known posts is
+unknown.
 
 Several files mosaic: a piece is known when at least one grid covers its whole box;
 ``high`` is then the highest, ``low`` the lowest, over the grids that do.
@@ -32,6 +33,7 @@ import numpy as np
 from .terrain_files import Grid, TerrainError, read_grids
 
 EARTH_RADIUS_MIN = 6.3e6  # m, below WGS84's smallest radius of curvature (6,335 km)
+PIECE = 0.1  # of the finest post spacing: the longest piece a leg is cut into
 INDEX_SLACK = 1.01  # the box's half-widths are this much wider than the Jacobian says
 _METRE = 1.0  # m, the offset the Jacobian is measured over
 
@@ -116,8 +118,9 @@ class Terrain:
     # -- conservative envelope ----------------------------------------------------
     @property
     def step(self) -> float:
-        """Longest plan-view piece (m) a leg is cut into: half the finest post spacing."""
-        return 0.5 * min(_spacing(g, self) for g in self.grids)
+        """Longest plan-view piece (m) a leg is cut into: :data:`PIECE` of the finest post
+        spacing (short pieces touch few cells beyond the footprint's own)."""
+        return PIECE * min(_spacing(g, self) for g in self.grids)
 
     def envelope(self, a: np.ndarray, b: np.ndarray, radius: float
                  ) -> tuple[np.ndarray, np.ndarray]:
@@ -148,21 +151,28 @@ class Terrain:
 
     def legs(self, points: np.ndarray, radius: float, exempt: np.ndarray | None = None
              ) -> LegTerrain:
-        """:class:`LegTerrain` of the polyline ``points`` (n, 3) local ENU, each leg's
-        footprint widened by ``radius`` m. Legs flagged in ``exempt`` (n-1,) bool are
-        skipped (NaN, no unknown point)."""
+        """:meth:`segments` for the legs of the polyline ``points`` (n, 3) local ENU."""
         points = np.asarray(points, float).reshape(-1, 3)
-        count = len(points) - 1
+        return self.segments(points[:-1], points[1:], radius, exempt)
+
+    def segments(self, starts: np.ndarray, ends: np.ndarray, radius: float,
+                 exempt: np.ndarray | None = None) -> LegTerrain:
+        """:class:`LegTerrain` of the straight legs ``starts[k]`` -> ``ends[k]`` (local ENU
+        (n, 3)), each footprint widened by ``radius`` m. Legs flagged in ``exempt`` (n,)
+        bool are skipped (NaN, no unknown point)."""
+        starts = np.asarray(starts, float).reshape(-1, 3)
+        ends = np.asarray(ends, float).reshape(-1, 3)
+        count = len(starts)
         skip = np.zeros(count, bool) if exempt is None else np.asarray(exempt, bool)
-        plan = np.hypot(*np.diff(points[:, :2], axis=0).T)
+        plan = np.hypot(*(ends - starts)[:, :2].T)
         pieces = np.where(skip, 0, np.maximum(np.ceil(plan / self.step), 1)).astype(int)
         owner = np.repeat(np.arange(count), pieces)
         first = np.cumsum(pieces) - pieces
         t0 = (np.arange(len(owner)) - first[owner]) / np.maximum(pieces[owner], 1)
         t1 = t0 + 1.0 / np.maximum(pieces[owner], 1)
-        step = points[owner + 1] - points[owner]
-        a = points[owner] + t0[:, None] * step
-        b = points[owner] + t1[:, None] * step
+        step = ends[owner] - starts[owner]
+        a = starts[owner] + t0[:, None] * step
+        b = starts[owner] + t1[:, None] * step
         high, low = self.envelope(a, b, radius)
         heights = self.amsl(np.vstack([a, b]))
         ha, hb = heights[:len(a)], heights[len(a):]

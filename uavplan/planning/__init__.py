@@ -1,0 +1,1 @@
+"""Planners: routes, profiles and swarms in the local frame."""
