@@ -13,7 +13,7 @@ from ..fileio import check_writable, write_atomic
 from ..flyable import ROUNDING_MARGIN
 from ..jsonfields import json_text
 from ..link.url import parse_url
-from ..mission.build import END_ACTIONS, FIRMWARES, ExportSettings
+from ..mission.build import ALTITUDE_FRAMES, END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.export import export_mission
 from ..mission.formats import WRITABLE_SUFFIXES, write_mission
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
@@ -48,7 +48,7 @@ def _positive(high: float) -> FiniteRange:
 def _setting(name: str) -> click.IntRange:
     return click.IntRange(PLANNER_MINIMA[name], PLANNER_LIMITS[name])
 _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items", "firmware",
-                    "track_margin")
+                    "track_margin", "altitude_frame")
 
 
 @click.command("plan")
@@ -86,6 +86,11 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
               help="How far, m, the flown track may stray from the straight legs; legs keep"
               " the clearance plus this"
               f" [ardupilot {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g}].")
+@click.option("--altitude-frame", type=click.Choice(ALTITUDE_FRAMES), default="relative",
+              show_default=True,
+              help="Waypoint altitudes: relative to home (home on the DEM ground with"
+              " terrain), amsl (MAV_FRAME_GLOBAL) or terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT,"
+              " above the DEM ground; ArduPilot only).")
 @click.option("--plot", type=click.Path(path_type=Path),
               help="Also draw the plan (top view, altitude profile) to a .png file.")
 @click.option("--upload", "upload_url", metavar="URL",
@@ -96,8 +101,8 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
 @report_errors
 def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
                  end, speed, acceptance_radius, tolerance, max_items, geofence, firmware,
-                 track_margin_m, plot, quiet, upload_url, airspace, at_time, ignore_restriction,
-                 terrain):
+                 track_margin_m, altitude_frame, plot, quiet, upload_url, airspace, at_time,
+                 ignore_restriction, terrain):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
     A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
@@ -176,7 +181,8 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     exported = None
     if suffix not in (None, ".json"):  # check every flown leg before anything is written
         settings = ExportSettings(end=end, speed=speed, acceptance_radius=acceptance_radius,
-                                  tolerance=tolerance, max_items=max_items, firmware=firmware)
+                                  tolerance=tolerance, max_items=max_items, firmware=firmware,
+                                  altitude_frame=altitude_frame)
         exported = export_mission(result.path, result.scenario, settings, geofence)
     if plot is not None:
         save_plan_figure(result, plot)

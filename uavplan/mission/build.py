@@ -38,7 +38,9 @@ from .item import (
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL_INT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
     MAV_FRAME_MISSION,
     MissionItem,
     deg_to_e7,
@@ -47,6 +49,7 @@ from .model import Home, Mission
 from .reduce import reduce_path
 
 END_ACTIONS = ("rtl", "land", "loiter", "none")
+ALTITUDE_FRAMES = ("relative", "amsl", "terrain")  # --altitude-frame
 FIRMWARES = ("ardupilot", "px4")
 QUANTISATION_MARGIN = ROUNDING_MARGIN  # m, 0.02: the planner's feasibility uses the same
 _SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1
@@ -63,6 +66,9 @@ class ExportSettings:
     tolerance: float = 1.0  # largest distance of a leg from the smoothed path
     max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
     firmware: str = "ardupilot"  # one of FIRMWARES
+    # waypoint altitudes: relative to home (MAV_FRAME_GLOBAL_RELATIVE_ALT), amsl
+    # (MAV_FRAME_GLOBAL) or terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT: above the DEM ground)
+    altitude_frame: str = "relative"
 
 
 def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings) -> Mission:
@@ -73,6 +79,7 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     itself cannot be flown as straight legs.
     """
     _check_settings(settings)
+    _check_frame(settings, scenario)
     if scenario.terrain is not None and scenario.terrain.start_agl <= 0.0:
         raise InputError(
             f"{scenario.source}: start: {scenario.terrain.start_agl:g} m above the ground is on"
@@ -96,9 +103,11 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     if settings.speed is not None:
         commands.append(_do(MAV_CMD_DO_CHANGE_SPEED, _SPEED_TYPE_GROUND, settings.speed,
                             _THROTTLE_UNCHANGED))
+    frame, heights = _waypoint_heights(geo[1:], home.alt, scenario, settings.altitude_frame)
     commands += [
-        _nav(MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param2=settings.acceptance_radius, param4=yaw)
-        for lat, lon, alt in relative[1:]
+        _nav(MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param2=settings.acceptance_radius, param4=yaw,
+             frame=frame)
+        for (lat, lon, _), alt in zip(relative[1:], heights[1:], strict=True)
     ]
     goal_lat, goal_lon, goal_alt = relative[-1]
     if settings.end == "rtl":
@@ -121,10 +130,40 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     return Mission(items=items, home=home, firmware=settings.firmware, hover_speed=hover)
 
 
-def _nav(command: int, lat: float, lon: float, alt: float, **params: float) -> dict:
-    """Fields of a positional item in ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``."""
-    return dict(frame=MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=command,
-                x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt, **params)
+def _nav(command: int, lat: float, lon: float, alt: float,
+         frame: int = MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, **params: float) -> dict:
+    """Fields of a positional item (default ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``)."""
+    return dict(frame=frame, command=command, x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt,
+                **params)
+
+
+def _waypoint_heights(geo: np.ndarray, home_alt: float, scenario: Scenario, frame: str):
+    """The waypoints' frame and altitudes (m, to 1 cm): above home, AMSL, or above the DEM
+    ground right under each (bilinear, the ground the vehicle's terrain data gives)."""
+    if frame == "amsl":
+        return MAV_FRAME_GLOBAL_INT, [round(float(h), 2) for h in geo[:, 2]]
+    if frame == "terrain":
+        model = scenario.terrain.model
+        lat = np.array([deg_to_e7(v) / 1e7 for v in geo[:, 0]])
+        lon = np.array([deg_to_e7(v) / 1e7 for v in geo[:, 1]])
+        ground = model.ground_at(lat, lon)
+        return MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, [round(float(h), 2)
+                                                  for h in geo[:, 2] - ground]
+    return MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, [round(float(h) - home_alt, 2) for h in geo[:, 2]]
+
+
+def _check_frame(settings: ExportSettings, scenario: Scenario) -> None:
+    if settings.altitude_frame not in ALTITUDE_FRAMES:
+        raise InputError(f"unknown altitude frame {settings.altitude_frame!r} (choose"
+                         f" {', '.join(ALTITUDE_FRAMES)})")
+    if settings.altitude_frame != "terrain":
+        return
+    if settings.firmware == "px4":
+        raise InputError("--altitude-frame terrain: PX4 does not fly missions in"
+                         " MAV_FRAME_GLOBAL_TERRAIN_ALT; use relative or amsl")
+    if scenario.terrain is None:
+        raise InputError("--altitude-frame terrain needs terrain: a \"terrain\" section in"
+                         " the scenario")
 
 
 def _do(command: int, param1: float = 0.0, param2: float = 0.0, param3: float = 0.0) -> dict:

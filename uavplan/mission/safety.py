@@ -89,6 +89,7 @@ _STRAIGHT = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_
 _CIRCLING = (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME)  # straight when radius 0
 _RELATIVE = (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 _ABSOLUTE = (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT)
+_TERRAIN = (mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,12 +185,22 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         if not (straight or cmd in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_LAND)):
             unverified.append(f"{label}: {_command_name(cmd)} does not fly a straight leg")
             continue
-        if item.frame not in _RELATIVE + _ABSOLUTE:
+        if item.frame in _TERRAIN and scenario.terrain is None:
+            unverified.append(f"{label}: frame {item.frame} holds a height above the terrain;"
+                              " judge it with the scenario's terrain (--terrain)")
+            continue
+        if item.frame not in _RELATIVE + _ABSOLUTE + _TERRAIN:
             unverified.append(f"{label}: frame {item.frame} is not a global altitude frame")
             continue
         here_lat, here_lon, here_alt = coords[-1]
         lat, lon = (here_lat, here_lon) if item.x == 0 and item.y == 0 else (item.lat, item.lon)
         alt = item.z + home.alt if item.frame in _RELATIVE else item.z
+        if item.frame in _TERRAIN:  # above the ground there, as the DEM gives it
+            ground = float(scenario.terrain.model.ground_at([lat], [lon])[0])
+            if not np.isfinite(ground):
+                raise InputError(f"{label}: {lat:.6f} N {lon:.6f} E is over unknown ground:"
+                                 " its terrain-frame altitude cannot be placed")
+            alt = item.z + ground
         if cmd == MAV_CMD_NAV_TAKEOFF:
             go(here_lat, here_lon, alt, f"{label} (climb)", False)
             climb_tops.append(len(coords) - 1)

@@ -105,8 +105,12 @@ class Terrain:
         points = np.asarray(points, float)
         flat = np.column_stack([points[:, :2], points[:, 2] if points.shape[1] > 2
                                 else np.zeros(len(points))])
-        lat, lon = self.latlon(flat)
-        out = np.full(len(flat), np.nan)
+        return self.ground_at(*self.latlon(flat))
+
+    def ground_at(self, lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
+        """:meth:`ground` at WGS84 degrees ``lat``, ``lon`` (n,)."""
+        lat, lon = np.asarray(lat, float).ravel(), np.asarray(lon, float).ravel()
+        out = np.full(len(lat), np.nan)
         for grid in self.grids:
             todo = np.isnan(out)
             if not todo.any():
