@@ -1,0 +1,155 @@
+"""The scenario's ``terrain`` section and ``--terrain`` on plan and check: faults are one
+line, exit 2; missions keep the band as an independent DEM reader judges them."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from dem_reference import SHARED_DEM, hgt_height, sampled_agl
+from independent import file_legs
+
+from uavplan.cli import main
+
+HGT = (SHARED_DEM / "N47E008.hgt").resolve()
+ORIGIN = {"lat": 47.31, "lon": 8.524, "alt": 457.0}  # Adliswil
+
+
+@pytest.fixture(autouse=True)
+def _shared_dem():
+    if not HGT.exists():
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"{SHARED_DEM} is missing")
+        pytest.skip(f"{SHARED_DEM} is missing")
+
+
+def albis(**terrain) -> dict:
+    """Adliswil west over the Albis ridge (the ridge top, 804 m, is 350 m above the start)."""
+    section = {"files": [str(HGT)], "min_agl": 30, "max_agl": 150, **terrain}
+    return {"name": "albis", "origin": ORIGIN,
+            "bounds": {"min": [-2400, -400, -150], "max": [200, 400, 550]},
+            "start": [0, 0, 10], "goal": [-2200, 0, 10], "clearance": 2.0,
+            "terrain": {k: v for k, v in section.items() if v is not None}}
+
+
+def _run(args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def _ground(lat, lon):
+    return hgt_height(HGT, lat, lon)
+
+
+BAD = {
+    "missing file": (albis(files=["nowhere.hgt"]), "nowhere.hgt: cannot read terrain: no such"),
+    "unknown format": (albis(files=["ground.xyz"]), "unknown terrain format"),
+    "min_agl < 0": (albis(min_agl=-1), "terrain.min_agl: must be >= 0"),
+    "max_agl <= min_agl": (albis(max_agl=30), "terrain.max_agl: must be above min_agl"),
+    "min_agl missing": (albis(min_agl=None), "terrain.min_agl: missing required key"),
+    "files not a list": (albis(files="N47E008.hgt"), "terrain.files: expected a list"),
+    "unknown key": (albis(ceiling=3), "terrain.ceiling: unknown key"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_terrain_is_one_line_exit_2_and_no_file(tmp_path, case):
+    data, message = BAD[case]
+    (tmp_path / "ground.xyz").write_text("1 2 3")
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(data))
+    out = tmp_path / "out.plan"
+    result = _run(["plan", path, "-q", "-o", out])
+    assert result.exit_code == 2, result.output
+    assert message in result.output and result.output.count("\n") == 1
+    assert result.output.startswith("uavplan: error: ") and not out.exists()
+
+
+def test_start_over_unknown_ground_and_a_box_no_file_covers(tmp_path):
+    south = albis()
+    south["origin"] = {"lat": 46.99, "lon": 8.5, "alt": 500.0}  # just south of the tile
+    south["bounds"] = {"min": [-500, -2000, -100], "max": [500, -1200, 300]}
+    south["start"], south["goal"] = [0, -1500, 10], [100, -1500, 10]
+    path = tmp_path / "south.json"
+    path.write_text(json.dumps(south))
+    result = _run(["plan", path, "-q"])
+    assert result.exit_code == 2 and "no elevation file covers the bounds' box" in result.output
+    edge = dict(south, bounds={"min": [-500, -2000, -100], "max": [500, 3000, 300]})
+    path.write_text(json.dumps(edge))
+    result = _run(["plan", path, "-q"])
+    assert result.exit_code == 2
+    assert "start: [0, -1500] is over unknown ground" in result.output
+
+
+def test_terrain_option_adds_files_and_needs_a_section(tmp_path):
+    data = albis(files=[])
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(data))
+    assert _run(["plan", path, "-q"]).exit_code == 2  # no file at all
+    assert _run(["plan", path, "-q", "--terrain", HGT]).exit_code == 0
+    flat = {k: v for k, v in data.items() if k != "terrain"}
+    path.write_text(json.dumps(flat))
+    result = _run(["plan", path, "-q", "--terrain", HGT])
+    assert result.exit_code == 2 and '--terrain needs a "terrain" section' in result.output
+
+
+def test_files_are_relative_to_the_scenario(tmp_path):
+    shutil.copy(HGT, tmp_path / "N47E008.hgt")  # a temp copy: the repo holds no DEM
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(albis(files=["N47E008.hgt"])))
+    assert _run(["plan", path, "-q"]).exit_code == 0
+
+
+@pytest.mark.parametrize("frame", ["relative", "amsl", "terrain"])
+def test_albis_mission_keeps_the_band_judged_by_an_independent_reader(tmp_path, frame):
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(albis()))
+    out = tmp_path / "albis.plan"
+    result = _run(["plan", path, "-q", "-o", out, "--altitude-frame", frame])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(out.read_text())["mission"]
+    assert doc["plannedHomePosition"][2] == pytest.approx(_ground([47.31], [8.524])[0], abs=0.5)
+    frames = {item["frame"] for item in doc["items"][1:] if item["command"] == 16}
+    assert frames == {"relative": {3}, "amsl": {0}, "terrain": {10}}[frame]
+    check = _run(["check", out, path])
+    assert check.exit_code == 0 and "terrain: min AGL" in check.output
+    if frame != "relative":
+        return  # the independent legs reader reads relative altitudes
+    legs = file_legs(out, ".plan", ORIGIN)
+    vertical = np.flatnonzero(np.hypot(*np.diff(legs[:, :2], axis=0).T) < 0.1)
+    low, high = sampled_agl(legs, ORIGIN, _ground, 1.0, exempt=set(vertical.tolist()))
+    assert len(vertical) < len(legs) - 3  # the climb and the descent only
+    assert np.nanmin(low) >= 30.0 and np.nanmax(high) <= 150.0
+
+
+def test_check_fails_exit_4_below_min_agl_naming_the_leg(tmp_path):
+    flat = albis()
+    path = tmp_path / "albis.json"
+    flat_scene = {k: v for k, v in flat.items() if k != "terrain"}
+    flat_scene["start"], flat_scene["goal"] = [0, 0, 40], [-2200, 0, 140]
+    flat_scene["bounds"] = {"min": [-2400, -400, 0], "max": [200, 400, 550]}
+    path.write_text(json.dumps(flat_scene))
+    out = tmp_path / "flat.plan"
+    assert _run(["plan", path, "-q", "-o", out]).exit_code == 0  # blind to the ridge
+    path.write_text(json.dumps(flat))
+    result = _run(["check", out, path])
+    assert result.exit_code == 4
+    assert "below min_agl 30 m" in result.output and "leg seq" in result.output
+
+
+def test_px4_and_terrain_frame_is_refused(tmp_path):
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(albis()))
+    result = _run(["plan", path, "-q", "-o", tmp_path / "a.plan", "--firmware", "px4",
+                   "--altitude-frame", "terrain"])
+    assert result.exit_code == 2 and "PX4 does not fly" in result.output
+
+
+def test_repo_example_plans(tmp_path):
+    example = Path(__file__).resolve().parents[1] / "missions" / "albis.json"
+    result = _run(["plan", example, "-q", "-o", tmp_path / "albis.waypoints"])
+    assert result.exit_code == 0, result.output
