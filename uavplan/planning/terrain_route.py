@@ -97,6 +97,8 @@ def profile_route(scenario, track: np.ndarray, radius: float
     or None and why not."""
     setting = scenario.terrain
     model = setting.model
+    if not np.hypot(*np.diff(track, axis=0).T).sum() > 0:  # the goal is above the start
+        return np.vstack([scenario.start, scenario.goal]).astype(float), ""
     s, xy, corners = _pieces(track, model.step)
     low_z, high_z = float(scenario.bounds_min[2]), float(scenario.bounds_max[2])
     mid = 0.5 * (low_z + high_z)

@@ -1,0 +1,135 @@
+"""Property: on generated terrain (ridges, valleys, cliffs, voids) and bands as narrow as
+20 m, no planned leg leaves the band, as an independent reader of the DEM (tifffile
+and bilinear posts, textbook geodesy, 1 m samples) judges it."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from dem_reference import bilinear, local_to_geodetic, sampled_agl
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from uavplan.cli import main
+from uavplan.scenario import load_scenario
+
+STEP = 1.0 / 3600  # degree: 1 arcsecond posts (31 m north, 21 m east here)
+SIZE = 160  # posts a side
+SOUTH, WEST = 47.0, 8.0
+
+
+def _write_dem(path, heights: np.ndarray) -> None:
+    import rasterio
+    from rasterio.transform import from_origin
+
+    north = SOUTH + SIZE * STEP
+    with rasterio.open(path, "w", driver="GTiff", width=SIZE, height=SIZE, count=1,
+                       dtype="float32", crs="EPSG:4326", nodata=-32768.0,
+                       transform=from_origin(WEST, north, STEP, STEP)) as out:
+        out.write(np.where(np.isnan(heights), -32768.0, heights).astype(np.float32)[None])
+
+
+def _read_dem(path):
+    """tifffile: the posts (NaN at nodata), their lat/lon from the tags."""
+    import tifffile
+
+    with tifffile.TiffFile(path) as tif:
+        page = tif.pages[0]
+        posts = page.asarray().astype(float)
+        tie, scale = page.tags["ModelTiepointTag"].value, page.tags["ModelPixelScaleTag"].value
+    posts[posts == -32768.0] = np.nan
+    lon0, lat0 = tie[3] + scale[0] / 2, tie[4] - scale[1] / 2  # centre of post (0, 0)
+
+    def height(lat, lon):
+        return bilinear(posts, (lat0 - np.asarray(lat)) / scale[1],
+                        (np.asarray(lon) - lon0) / scale[0])
+
+    return height
+
+
+@st.composite
+def terrains(draw):
+    """Heights (SIZE, SIZE) m: a tilted base, ridges and valleys, maybe a cliff and voids."""
+    rows, cols = np.mgrid[0:SIZE, 0:SIZE].astype(float)
+    heights = draw(st.floats(300, 900)) + draw(st.floats(-0.3, 0.3)) * cols
+    for _ in range(draw(st.integers(0, 3))):
+        angle = draw(st.floats(0, np.pi))
+        offset = draw(st.floats(20, 140))
+        width = draw(st.floats(3, 20))
+        rise = draw(st.floats(-120, 200))
+        across = (cols - SIZE / 2) * np.cos(angle) + (rows - SIZE / 2) * np.sin(angle) \
+            + SIZE / 2 - offset
+        heights = heights + rise * np.exp(-(across / width) ** 2)
+    if draw(st.booleans()):  # a cliff across the area
+        at = draw(st.integers(40, 120))
+        heights = heights + np.where(cols > at, draw(st.floats(-60, 60)), 0.0)
+    if draw(st.booleans()):  # a void
+        r, c = draw(st.integers(5, SIZE - 15)), draw(st.integers(5, SIZE - 15))
+        heights[r:r + draw(st.integers(1, 10)), c:c + draw(st.integers(1, 10))] = np.nan
+    return heights
+
+
+@settings(max_examples=25, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(heights=terrains(), min_agl=st.floats(5, 40), band=st.one_of(st.none(), st.floats(20, 120)),
+       ends=st.tuples(st.floats(0.1, 0.9), st.floats(0.1, 0.9), st.floats(0.1, 0.9),
+                      st.floats(0.1, 0.9)))
+def test_planned_legs_keep_the_band_by_an_independent_reader(tmp_path, heights, min_agl, band,
+                                                             ends):
+    dem = tmp_path / "dem.tif"
+    _write_dem(dem, heights)
+    centre = {"lat": SOUTH + SIZE * STEP / 2, "lon": WEST + SIZE * STEP / 2, "alt": 600.0}
+    half_x, half_y = 0.45 * SIZE * STEP * 111_320 * np.cos(np.radians(47.02)), 0.45 * SIZE \
+        * STEP * 111_320
+    start = [(2 * ends[0] - 1) * half_x, (2 * ends[1] - 1) * half_y, 5.0]
+    goal = [(2 * ends[2] - 1) * half_x, (2 * ends[3] - 1) * half_y, 5.0]
+    terrain = {"files": ["dem.tif"], "min_agl": min_agl}
+    if band is not None:
+        terrain["max_agl"] = min_agl + band
+    data = {"origin": centre, "bounds": {"min": [-half_x, -half_y, -500],
+                                         "max": [half_x, half_y, 800]},
+            "start": start, "goal": goal, "terrain": terrain}
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(data))
+    out = tmp_path / "path.json"
+    result = CliRunner().invoke(main, ["plan", str(path), "-q", "-o", str(out)])
+    if result.exit_code in (2, 3):  # start/goal over a void, or no profile keeps the band
+        assert result.output.startswith("uavplan: error: ") and not out.exists()
+        return
+    assert result.exit_code == 0, result.output
+    points = np.array(json.loads(out.read_text())["points"])
+    scenario = load_scenario(path)
+    geo = local_to_geodetic(points, centre)
+    vertical = np.flatnonzero(np.hypot(*np.diff(geo[:, :2] * [1, np.cos(0.82)], axis=0).T)
+                              < 3e-7)
+    low, high = sampled_agl(points, centre, _read_dem(dem), 1.0, exempt=set(vertical.tolist()))
+    judged = np.setdiff1d(np.arange(len(points) - 1), vertical)
+    if not len(judged):
+        return  # the goal right above the start: only the climb
+    assert np.isfinite(low[judged]).all()  # never over a void
+    assert low[judged].min() >= min_agl - 1e-6
+    if band is not None:
+        assert high[judged].max() <= min_agl + band + 1e-6
+    assert scenario.terrain is not None
+
+
+@pytest.mark.parametrize("rise", [150.0, -80.0])
+def test_a_ridge_and_a_valley_are_crossed_feasibly(tmp_path, rise):
+    rows, cols = np.mgrid[0:SIZE, 0:SIZE].astype(float)
+    heights = 500.0 + rise * np.exp(-((cols - SIZE / 2) / 15.0) ** 2)
+    dem = tmp_path / "dem.tif"
+    _write_dem(dem, heights)
+    centre = {"lat": SOUTH + SIZE * STEP / 2, "lon": WEST + SIZE * STEP / 2, "alt": 500.0}
+    data = {"origin": centre, "bounds": {"min": [-1500, -1500, -300], "max": [1500, 1500, 500]},
+            "start": [-1400, 0, 10], "goal": [1400, 0, 10],
+            "terrain": {"files": ["dem.tif"], "min_agl": 30, "max_agl": 60}}
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(data))
+    result = CliRunner().invoke(main, ["plan", str(path), "-q", "-o", str(tmp_path / "p.json")])
+    assert result.exit_code == 0, result.output
+    points = np.array(json.loads((tmp_path / "p.json").read_text())["points"])
+    top = points[:, 2].max() if rise > 0 else points[:, 2].min()
+    assert (top > rise + 30 - 1) if rise > 0 else (top < rise + 60)  # followed the ground
