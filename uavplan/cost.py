@@ -64,6 +64,8 @@ class SwarmCost:
     bounds_max: np.ndarray  # (3,) m
     scale: float  # beta * L0 / M, m per unit of violation
     solids: tuple[SolidCost, ...] = ()  # cylinders and prisms (:func:`solid_costs`)
+    # samples outside the terrain band (uavplan.planning.terrain_cost); None: flat ground
+    terrain: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __call__(self, paths: np.ndarray) -> np.ndarray:
         """Cost (P,), metres, of ``paths`` (P, M, 3) of local ENU samples."""
@@ -87,6 +89,8 @@ class SwarmCost:
         outside += np.maximum(xyz - self.bounds_max[:, None], 0.0)
         outside /= extent
         total += outside.sum(axis=0).reshape(n_paths, n_samples).sum(axis=1)
+        if self.terrain is not None:
+            total += self.terrain(xyz).reshape(n_paths, n_samples).sum(axis=1)
         return total
 
     def _zone_depths(self, xyz, steps, lengths, n_samples, mid=None

@@ -100,6 +100,7 @@ def build_problem(scenario: Scenario, handles: int, samples: int) -> PathProblem
         scale=PENALTY_WEIGHT * max(straight, 1.0) / samples,
         solids=solid_costs(scenario.zones, scenario.clearance + PLANNING_MARGIN,
                            scenario.bounds_min, scenario.bounds_max),
+        terrain=_terrain_penalty(scenario),
     )
     return PathProblem(
         scenario=scenario,
@@ -109,6 +110,15 @@ def build_problem(scenario: Scenario, handles: int, samples: int) -> PathProblem
         basis=interpolation_basis(handles + 2, samples),
         cost=cost,
     )
+
+
+def _terrain_penalty(scenario: Scenario):
+    """The swarm's terrain term (None on flat ground: the paper's cost, bit for bit)."""
+    if scenario.terrain is None:
+        return None
+    from .planning.terrain_cost import TerrainPenalty
+
+    return TerrainPenalty.of(scenario)
 
 
 def default_samples(scenario: Scenario) -> int:
@@ -275,11 +285,21 @@ def _final_path(
     for curve in CURVES:
         path = makers[curve]()
         clearance = scenario.zones.polyline_clearance(path, near=need)
-        feasible = clearance >= need and _inside(scenario, path)
+        feasible = clearance >= need and _inside(scenario, path) and _keeps_band(scenario, path)
         if feasible:
             return path, curve, clearance, True
         first = first or (path, curve, clearance, False)
     return first
+
+
+def _keeps_band(scenario: Scenario, path: np.ndarray) -> bool:
+    """With terrain: every leg keeps the height band (the exporter's leg check)."""
+    if scenario.terrain is None:
+        return True
+    from .flyable import ROUNDING_MARGIN
+
+    radius = scenario.clearance + ROUNDING_MARGIN
+    return scenario.terrain.judge(path[:-1], path[1:], radius).ok
 
 
 def _inside(scenario: Scenario, path: np.ndarray) -> bool:

@@ -175,7 +175,7 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         raise NoFeasiblePathError(
             f"{scenario}: no feasible path found by {result.algorithm} (seed {result.seed}):"
             f" best path comes within {result.min_clearance:.2f} m of an NFZ surface,"
-            f" {_feasible_note(result.scenario, margin)};"
+            f" {_feasible_note(result.scenario, margin)}{_band_note(result.scenario)};"
             " try more --particles/--iterations or another --seed"
         )
     exported = None
@@ -217,6 +217,13 @@ def _feasible_note(scenario, margin: float) -> str:
     return (f"{scenario.clearance + ROUNDING_MARGIN:.2f} m required"
             f" ({scenario.clearance - margin:g} m clearance{track}"
             f" + {ROUNDING_MARGIN:g} m rounding margin)")
+
+
+def _band_note(scenario) -> str:
+    """ " and every leg 30..120 m above ground" with terrain, else ""."""
+    if scenario.terrain is None:
+        return ""
+    return f" and every leg {scenario.terrain.band_note()}"
 
 
 def _margin_note(scenario, margin: float) -> str:
