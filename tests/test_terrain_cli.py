@@ -153,3 +153,35 @@ def test_repo_example_plans(tmp_path):
     example = Path(__file__).resolve().parents[1] / "missions" / "albis.json"
     result = _run(["plan", example, "-q", "-o", tmp_path / "albis.waypoints"])
     assert result.exit_code == 0, result.output
+
+
+def _flight_log(tmp_path, points, name):
+    from flightlog_writers import fly, write_tlog
+
+    from uavplan.scenario import Origin
+
+    origin = Origin(**ORIGIN)
+    home = points[0] - [0, 0, points[0][2] - 0.2]  # Adliswil's ground is 457.2 m
+    flight = fly(np.vstack([home, points, points[-1] - [0, 0, 100]]), origin, speed=15.0,
+                 rate=2.0, ground=home[2])
+    log = tmp_path / name
+    write_tlog(log, flight)
+    return log
+
+
+def test_check_flight_terrain_reports_agl_and_fails_below_min_agl(tmp_path):
+    data = albis(files=[])
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(data))
+    out = tmp_path / "path.json"
+    assert _run(["plan", path, "-q", "-o", out, "--terrain", HGT]).exit_code == 0
+    points = np.array(json.loads(out.read_text())["points"])
+    good = _flight_log(tmp_path, points, "good.tlog")
+    result = _run(["check-flight", good, path, "--terrain", HGT])
+    assert result.exit_code == 0, result.output
+    line = next(x for x in result.output.splitlines() if x.startswith("terrain: min AGL"))
+    assert float(line.split()[3]) >= 30.0
+    flat = np.array([[0, 0, 10.2], [0, 0, 200], [-2200, 0, 200], [-2200, 0, 140]], float)
+    bad = _flight_log(tmp_path, flat, "bad.tlog")
+    result = _run(["check-flight", bad, path, "--terrain", HGT])
+    assert result.exit_code == 4 and "below min_agl 30 m" in result.output

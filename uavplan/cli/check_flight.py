@@ -46,10 +46,15 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     after the scenario's own), filtered by --at and --ignore-restriction as
     plan and check filter them.
 
+    With terrain (the scenario's terrain section, --terrain) the judged track's
+    height above the ground is reported too (lowest and highest, when, where;
+    the climb and the landing descent left out); below min_agl or above max_agl
+    is unsafe.
+
     \b
     Exit codes: 0 the flight kept every clearance and stayed in the bounds,
-    4 it entered an NFZ, came closer than the scenario's clearance or left the
-    bounds, 2 unreadable log, scenario or mission file.
+    4 it entered an NFZ, came closer than the scenario's clearance, left the
+    bounds or the height band, 2 unreadable log, scenario or mission file.
 
     \b
     Examples (the logs are the test suite's; nfz.tlog flies through five NFZ,
@@ -75,7 +80,14 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
         if planned.return_seq is not None:
             notes.append(f"{mission_file}: the route ends at seq {planned.return_seq}"
                          " (return to launch): the flight home after it is not on the route")
+    if home_alt is None and loaded_scenario.terrain is not None:
+        home_alt = loaded_scenario.terrain.start_ground  # home on the DEM ground
     report = check_track(track, loaded_scenario, altitude, home_alt, route)
+    agl = None
+    if loaded_scenario.terrain is not None:
+        from ..flight.terrain_check import track_agl
+
+        agl = track_agl(report, loaded_scenario)
     if mission_file is not None and report.deviation is not None:
         margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
         if report.deviation.distance > margin:
@@ -86,11 +98,13 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     if not quiet:
         for line in render(report, mission_file):
             click.echo(line)
+        for line in agl.lines() if agl is not None else []:
+            click.echo(line)
         for note in notes:
             click.echo(f"note: {note}")
-        for line in report.problems():
+        for line in report.problems() + (agl.problems if agl is not None else []):
             click.echo(f"UNSAFE {line}")
-    problems = report.problems()
+    problems = report.problems() + (agl.problems if agl is not None else [])
     if problems:
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise UnsafeMissionError(f"flight log {log}: {problems[0]}{more}")

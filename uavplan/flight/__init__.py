@@ -1,0 +1,1 @@
+"""Flight logs and the judgement of flown tracks."""
