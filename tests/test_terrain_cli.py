@@ -185,3 +185,33 @@ def test_check_flight_terrain_reports_agl_and_fails_below_min_agl(tmp_path):
     bad = _flight_log(tmp_path, flat, "bad.tlog")
     result = _run(["check-flight", bad, path, "--terrain", HGT])
     assert result.exit_code == 4 and "below min_agl 30 m" in result.output
+
+
+def test_plot_of_a_terrain_scene_draws_the_profile_and_contours(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    from uavplan.planning.terrain_route import plan_terrain
+    from uavplan.plot import save_plan_figure
+    from uavplan.scenario import parse_scenario
+
+    result = plan_terrain(parse_scenario(albis(), source=str(tmp_path / "albis.json")))
+    drawn = []
+    original = plt.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        drawn.append(fig)
+        return original(fig, *args, **kwargs)
+
+    plt.Figure.savefig = keep
+    try:
+        save_plan_figure(result, tmp_path / "albis.png")
+    finally:
+        plt.Figure.savefig = original
+    top, profile = drawn[0].axes[:2]
+    assert top.collections  # the contour shading
+    labels = [t.get_text() for t in profile.get_legend().get_texts()]
+    assert labels == ["ground (DEM)", "band 30..150 m above ground", "path"]
+    assert (tmp_path / "albis.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

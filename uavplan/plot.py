@@ -76,12 +76,21 @@ def save_plan_figure(result: PlanResult, path: str | Path) -> None:
         1 if planar else 2, 1, figsize=(7, 7 if planar else 9),
         gridspec_kw=None if planar else {"height_ratios": [3, 1]}, squeeze=False,
     )
+    terrain = result.scenario.terrain is not None
+    if terrain:
+        from .view.terrain_plot import draw_contours
+
+        draw_contours(axes[0, 0], result)
     draw_top_view(axes[0, 0], result)
     axes[0, 0].set_title(
         f"{result.scenario.name}: {result.length:.1f} m,"
         f" min clearance {result.min_clearance:.2f} m"
     )
-    if not planar:
+    if terrain:
+        from .view.terrain_plot import draw_profile as draw_ground_profile
+
+        draw_ground_profile(axes[1, 0], result)
+    elif not planar:
         draw_profile(axes[1, 0], result)
     fig.tight_layout()
     buffer = io.BytesIO()
