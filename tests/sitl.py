@@ -85,10 +85,18 @@ class Sitl:
 
 
 def start_ardupilot(tmp: Path, home: tuple[float, float, float] = HOME,
-                    speedup: int = 10) -> Sitl:
-    """ArduPilot Copter SITL, fresh eeprom (``-w``), on a TCP port nobody holds."""
+                    speedup: int = 10, terrain: tuple[Path, ...] = ()) -> Sitl:
+    """ArduPilot Copter SITL, fresh eeprom (``-w``), on a TCP port nobody holds.
+    ``terrain`` (.DAT files) are copied into its ``terrain/`` folder first, where
+    AP_Terrain reads its database and the simulator its ground."""
     instance = next(i for i in _INSTANCES if _free_tcp(5760 + 10 * i))
     workdir = Path(tempfile.mkdtemp(prefix=f"ardupilot-{instance}-", dir=tmp))
+    if terrain:
+        (workdir / "terrain").mkdir()
+        for dat in terrain:  # a writable copy: AP_Terrain opens its database read-write
+            copy = workdir / "terrain" / Path(dat).name
+            shutil.copyfile(dat, copy)
+            copy.chmod(0o644)
     lat, lon, alt = home
     with open(workdir / "sitl.out", "wb") as out:
         process = subprocess.Popen(
