@@ -30,6 +30,12 @@ Prints, from one process (seed 1; the fast timings best of 3, the loop one run):
    at 5 m (through the streets) and at 30 m (over the low ones).
 6. Single solids in a 100 m box (a prism, a cylinder, a cylinder lower than the goal,
    three mixed shapes): the default planner's length against n-PSO's best of seeds 1-5.
+7. Terrain (issue 17), the real SRTM3 tile ../shared/dem/N47E008.hgt: the 2 km Albis ridge
+   crossing (missions/albis.json, Adliswil west over the ridge; goal <= 1 s whole process)
+   and 15 km across the Zurich hills (Adliswil to Dübendorf; goal <= 5 s whole process):
+   ``uavplan plan -o mission.plan`` as a process (wall and CPU seconds, best of 3), and the
+   path's length against the fine-grid reference (scripts/terrain_grid.py: Dijkstra over
+   columns and height levels keeping the same band; goal: within 2 %).
 
 Run: ``OPENBLAS_NUM_THREADS=1 python scripts/bench_speed.py`` (one core);
 ``--profile`` adds a cProfile of the case-10 plan.
@@ -58,6 +64,7 @@ from uavplan.planner import DEFAULT_HANDLES, build_problem, default_samples, pla
 from uavplan.pso import VARIANTS, optimise
 from uavplan.scenario import Scenario, load_scenario, parse_scenario
 
+ROOT = Path(__file__).resolve().parents[1]
 CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"
 REPEATS = 3  # the fast timings are the best of this many runs
 SCALE_COUNTS = (100, 300, 1000)
@@ -85,7 +92,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--profile", action="store_true", help="cProfile the case-10 plan")
     parser.add_argument("--skip-loop", action="store_true", help="skip the slow per-particle loop")
+    parser.add_argument("--terrain-only", action="store_true", help="only section 7 (terrain)")
     args = parser.parse_args()
+    if args.terrain_only:
+        terrain_section()
+        return
     scenario = load_scenario(CASE10)
     plan(scenario, algorithm="npso", iterations=2)  # warm caches and imports
     print(f"case 10: {scenario.planner.particles} particles x {scenario.planner.iterations}"
@@ -140,6 +151,53 @@ def main() -> None:
                     key=lambda r: r.length if r.feasible else float("inf"))
         print(f"  {label:14s} auto {auto.length:7.2f} m ({auto.wall_time:.3f} s)"
               f"  n-PSO {swarm.length:7.2f} m  auto / n-PSO {auto.length / swarm.length:.4f}")
+    terrain_section()
+
+
+ZURICH_15KM = {  # Adliswil (47.31 N, 8.524 E) north-east over the Zurich hills to Dübendorf
+    "name": "zurich-15km", "origin": {"lat": 47.355, "lon": 8.592, "alt": 500.0},
+    "bounds": {"min": [-6000, -6000, -200], "max": [6000, 6000, 600]},
+    "start": [-5000, -4500, 10], "goal": [5200, 5000, 10], "clearance": 2.0,
+    "terrain": {"files": [str(ROOT.parent / "shared" / "dem" / "N47E008.hgt")],
+                "min_agl": 30, "max_agl": 150}}
+
+
+def terrain_section() -> None:
+    """Section 7: terrain plans as processes, and their lengths against the grid."""
+    import resource
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from terrain_grid import grid_length
+
+    print("terrain: SRTM3 N47E008.hgt, band 30..150 m above ground, whole process"
+          " (uavplan plan -o mission.plan), best of 3")
+    with tempfile.TemporaryDirectory() as folder:
+        zurich = Path(folder) / "zurich-15km.json"
+        zurich.write_text(json.dumps(ZURICH_15KM))
+        scenes = [("albis 2 km", ROOT / "missions" / "albis.json", 1.0, (12.5, 2.5, 300.0)),
+                  ("zurich 15 km", zurich, 5.0, (50.0, 5.0, 600.0))]
+        for label, path, goal, grid in scenes:
+            best_wall, best_cpu = float("inf"), float("inf")
+            for _ in range(3):
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                began = time.perf_counter()
+                done = subprocess.run([sys.executable, "-m", "uavplan", "plan", str(path), "-q",
+                                       "-o", str(Path(folder) / "m.plan")], check=False)
+                wall = time.perf_counter() - began
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+                best_wall, best_cpu = min(best_wall, wall), min(best_cpu, cpu)
+            scene = load_scenario(path)
+            result = plan(scene)
+            began = time.perf_counter()
+            reference = grid_length(scene, *grid)
+            grid_time = time.perf_counter() - began
+            print(f"  {label:12s} exit {done.returncode}  process {best_wall:.2f} s wall,"
+                  f" {best_cpu:.2f} s CPU (goal <= {goal:g} s)  plan {result.wall_time:.3f} s"
+                  f"  {'feasible' if result.feasible else 'INFEASIBLE'}"
+                  f"  length {result.length:.1f} m; grid ({grid[0]:g} m, {grid[1]:g} m levels)"
+                  f" {reference:.1f} m in {grid_time:.0f} s: ours / grid"
+                  f" {result.length / reference:.4f}")
 
 
 def _row(label: str, scene: Scenario, export: bool = False, **options) -> float:

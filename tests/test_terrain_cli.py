@@ -215,3 +215,22 @@ def test_plot_of_a_terrain_scene_draws_the_profile_and_contours(tmp_path):
     labels = [t.get_text() for t in profile.get_legend().get_texts()]
     assert labels == ["ground (DEM)", "band 30..150 m above ground", "path"]
     assert (tmp_path / "albis.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_track_over_a_void_is_exit_2_naming_where(tmp_path):
+    from dem_reference import hgt_posts
+
+    posts, south, west = hgt_posts(HGT)
+    row, col = np.argwhere(np.isnan(posts))[500]
+    lat, lon = south + 1 - row / 1200, west + col / 1200
+    data = albis(max_agl=None)
+    data["origin"] = {"lat": float(lat), "lon": float(lon), "alt": 1000.0}
+    data["bounds"] = {"min": [-3000, -300, -800], "max": [3000, 300, 1500]}
+    data["start"], data["goal"] = [-2500, 0, 10], [2500, 0, 10]
+    path = tmp_path / "void.json"
+    path.write_text(json.dumps(data))
+    result = _run(["plan", path, "-q"])
+    if "start:" in result.output or "goal:" in result.output:
+        pytest.skip("the void reaches start or goal")
+    assert result.exit_code == 2, result.output
+    assert "unknown ground near (" in result.output

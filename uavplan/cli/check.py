@@ -33,9 +33,11 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
     Every leg from home through the last item is judged with the exact
     3D distance to every NFZ solid (spheres, cylinders, prisms) and against the bounds; a leg must
     clear every NFZ by the scenario's clearance plus the --track-margin, so
-    that the track the autopilot flies around it keeps the clearance. Prints item
+    that the track the autopilot flies around it keeps the clearance. With terrain
+    (the scenario's terrain section, --terrain) every leg is judged against the height
+    band too and the lowest and highest AGL are printed with their legs. Prints item
     count, length and clearance; exits 0 when safe, 4 with the offending legs
-    listed, 2 on a malformed file.
+    listed, 2 on a malformed file or a leg over unknown ground.
 
     \b
     Examples:

@@ -23,7 +23,8 @@ that keeps the height band above the conservative ground envelope.
 4. **Check.** Every leg is judged again against the envelope
    (:meth:`uavplan.world.terrain_scene.TerrainSetting.judge`), every zone by
    clearance + rounding margin (exact segment distances), the bounds; the shortest
-   candidate that passes wins. None passing: not feasible, with the reason.
+   candidate that passes wins. None passing: not feasible, with the reason; every track
+   over unknown ground: bad input (exit 2), naming where.
 """
 
 from __future__ import annotations
@@ -33,8 +34,10 @@ import time
 import numpy as np
 
 from ..cost import path_lengths
+from ..errors import InputError
 from ..flyable import ROUNDING_MARGIN, geodetic_up, required_clearance
 
+UNKNOWN = "over unknown ground"
 SLACK = 0.05  # m the corridor is tightened by on each side: rounding (2 cm) and the bow
 SPLIT = 1000.0  # m: longest leg in plan view (bow from the profile <= 0.02 m)
 EARTH_RADIUS_MIN = 6.3e6  # m
@@ -46,11 +49,12 @@ def plan_terrain(scenario, progress=None):
     began = time.perf_counter()
     need = required_clearance(scenario)
     radius = scenario.clearance + ROUNDING_MARGIN
-    best, reasons = None, []
+    best, reasons, unknown = None, [], []
     for name, track in _tracks(scenario, need):
         points, why = profile_route(scenario, track, radius)
         if points is None:
             reasons.append(f"{name} track: {why}")
+            unknown.append(why.startswith(UNKNOWN))
             continue
         why = _check(scenario, points, need, radius)
         if why:
@@ -63,6 +67,9 @@ def plan_terrain(scenario, progress=None):
         break  # the tracks come shortest first: the first that passes wins
     if progress is not None:
         progress(1, 1)
+    if best is None and unknown and all(unknown):
+        raise InputError(f"{scenario.source}: every track crosses unknown ground (no"
+                         f" elevation file covers it, or a void): {'; '.join(reasons)}")
     return _result(scenario, best, began, "; ".join(reasons))
 
 
@@ -110,7 +117,7 @@ def profile_route(scenario, track: np.ndarray, radius: float
     if np.isnan(high).any() or np.isnan(low).any():
         k = int(np.flatnonzero(np.isnan(high) | np.isnan(low))[0])
         p = 0.5 * (xy[k] + xy[k + 1])
-        return None, f"over unknown ground near ({p[0]:.0f}, {p[1]:.0f})"
+        return None, f"{UNKNOWN} near ({p[0]:.0f}, {p[1]:.0f}) m"
     floor = model.amsl(np.column_stack([xy, np.full(len(xy), low_z)]))
     ceiling = model.amsl(np.column_stack([xy, np.full(len(xy), high_z)]))
     lower = np.maximum(high + setting.min_agl, np.maximum(floor[:-1], floor[1:])) + SLACK
