@@ -234,3 +234,34 @@ def test_a_track_over_a_void_is_exit_2_naming_where(tmp_path):
         pytest.skip("the void reaches start or goal")
     assert result.exit_code == 2, result.output
     assert "unknown ground near (" in result.output
+
+
+def test_agl_zone_limits_are_lifted_onto_the_dem(tmp_path):
+    """A GeoJSON zone 0..60 m AGL on the Albis ridge top: its floor is the lowest ground
+    under it, its ceiling 60 m above the highest (both as local z, origin 457 m)."""
+    from dem_reference import local_to_geodetic
+
+    from uavplan.geodesy import local2geodetic
+    from uavplan.scenario import Origin, load_scenario
+
+    square = np.array([[-1400, -100, 0], [-1200, -100, 0], [-1200, 100, 0], [-1400, 100, 0]],
+                      float)
+    geo = local2geodetic(square, Origin(**ORIGIN))
+    ring = [[float(lon), float(lat)] for lat, lon, _ in geo]
+    zones = {"type": "FeatureCollection", "features": [{
+        "type": "Feature", "id": "ridge",
+        "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
+        "properties": {"lowerLimit": 0, "lowerVerticalReference": "AGL", "upperLimit": 60,
+                       "upperVerticalReference": "AGL", "uomDimensions": "M"}}]}
+    (tmp_path / "zones.geojson").write_text(json.dumps(zones))
+    data = albis()
+    data["airspace"] = ["zones.geojson"]
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(data))
+    prisms = load_scenario(path).zones.prisms
+    grid = np.array(np.meshgrid(np.linspace(-1400, -1200, 21),
+                                np.linspace(-100, 100, 21))).reshape(2, -1).T
+    geo = local_to_geodetic(np.column_stack([grid, np.zeros(len(grid))]), ORIGIN)
+    ground = _ground(geo[:, 0], geo[:, 1]) - ORIGIN["alt"]  # local z, near enough here
+    assert ground.min() - 60 <= prisms.floors[0] <= ground.min() + 0.5  # not flat z = 0
+    assert prisms.ceilings[0] >= ground.max() + 60 - 0.5

@@ -19,12 +19,14 @@ Both formats are told apart by content, not by name: a GeoJSON ``FeatureCollecti
 
 Positions: [lon, lat] (WGS84 degrees) -> local ENU metres about the scenario origin,
 by pymap3d at the origin's height. Heights: ``AMSL`` -> z = altitude - origin.alt;
-``AGL`` -> z = height above the scenario's flat ground, z = 0 (the scenario has no
-terrain); ``FT`` -> x 0.3048 m. A missing lower limit is the ground (z = 0), a missing
-upper limit unlimited. Polygon holes are not cut out (the zone is the outer ring:
-conservative). A unit or reference we do not support (e.g. ``WGS84`` ellipsoid
-heights) or any malformed zone is :class:`~uavplan.errors.ScenarioError` (exit 2)
-naming the file, the zone's identifier and the field.
+``AGL`` -> z = height above the scenario's flat ground, z = 0 (without terrain; with it,
+:func:`uavplan.world.terrain_zones.on_terrain` lifts AGL limits onto the DEM, and each
+zone remembers which of its limits were AGL in ``agl``); ``FT`` -> x 0.3048 m. A
+missing lower limit is the ground (z = 0), a missing upper limit unlimited. Polygon
+holes are not cut out (the zone is the outer ring: conservative). A unit or reference
+we do not support (e.g. ``WGS84`` ellipsoid heights) or any malformed zone is
+:class:`~uavplan.errors.ScenarioError` (exit 2) naming the file, the zone's identifier
+and the field.
 
 Names: each zone is named for messages (:func:`uavplan.scenario.zone_label`): an ED-269
 zone by its ``identifier`` and ``name``, ``CHE-IRC-002 (Crane)``; a GeoJSON feature by
@@ -73,6 +75,7 @@ class AirspaceZone:
     windows: list[Period] | None  # None: always active
     source: str = field(default="")
     name: str | None = None  # for messages: "CHE-IRC-002 (Crane)"; None: unnamed
+    agl: tuple[bool, bool] = (False, False)  # floor, ceiling given above ground (AGL)
 
     def active(self, at: datetime | None) -> bool:
         """Whether the zone counts at ``at`` (aware; None: always)."""
@@ -127,6 +130,7 @@ class _Reader(FieldReader):
             volume = self.obj(volume, at)
             unit = self._unit(volume.get("uomDimensions"), f"{at}.uomDimensions")
             floor, ceiling = self._limits(volume, at, unit)
+            self._agl = self._last_agl
             projection = self.obj(self.key(volume, "horizontalProjection", at),
                                   f"{at}.horizontalProjection")
             kind_ = projection.get("type")
@@ -141,7 +145,7 @@ class _Reader(FieldReader):
             else:
                 self.fail(f"{pat}.type", f"unsupported projection {shown(str(kind_))!r}"
                           " (Polygon or Circle)")
-            zones.append(AirspaceZone(entry, ident, restriction, windows))
+            zones.append(AirspaceZone(entry, ident, restriction, windows, agl=self._agl))
         for j, zone in enumerate(zones):
             zone.name = zone_name(feature.get("identifier"), feature.get("name"), j,
                                   len(zones), "volume")
@@ -158,6 +162,7 @@ class _Reader(FieldReader):
         windows = read_applicability(self, props.get("applicability"), where)
         unit = self._unit(props.get("uomDimensions"), f"{where}: uomDimensions")
         floor, ceiling = self._limits(props, where, unit)
+        self._agl = self._last_agl
         geometry = self.obj(self.key(feature, "geometry", where), f"{where}: geometry")
         kind_ = geometry.get("type")
         at = f"{where}: geometry"
@@ -183,8 +188,10 @@ class _Reader(FieldReader):
         if not _nameable(primary):
             primary = props.get("identifier")
         noun = "polygon" if kind_ == "MultiPolygon" else "volume"
+        agl = self._agl
         return [AirspaceZone(e, ident, restriction, windows,
-                             name=zone_name(primary, props.get("name"), k, len(entries), noun))
+                             name=zone_name(primary, props.get("name"), k, len(entries), noun),
+                             agl=agl)
                 for k, e in enumerate(entries)]
 
     # --- fields -----------------------------------------------------------------------
@@ -207,11 +214,14 @@ class _Reader(FieldReader):
         return UNITS[value.upper()]
 
     def _limits(self, record: dict, where: str, unit: float) -> tuple[float, float]:
-        out = []
+        """Floor and ceiling (m, local z on flat ground); which were AGL in ``_last_agl``
+        (a missing lower limit is the ground: AGL)."""
+        out, agl = [], []
         for key, default in (("lower", 0.0), ("upper", math.inf)):
             value = record.get(f"{key}Limit")
             if value is None:
                 out.append(default)
+                agl.append(key == "lower")
                 continue
             height = self.number(value, f"{where}: {key}Limit") * unit
             ref = record.get(f"{key}VerticalReference")
@@ -222,6 +232,7 @@ class _Reader(FieldReader):
                           f" {shown(str(ref))!r} (AGL or AMSL; ellipsoid heights are not"
                           " supported)")
             z = height - self.origin.alt if ref == "AMSL" else height
+            agl.append(ref == "AGL")
             if abs(z) > MAX_COORDINATE:
                 self.fail(f"{where}: {key}Limit", f"{z:g} m is outside"
                           f" [-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}] m")
@@ -229,6 +240,7 @@ class _Reader(FieldReader):
         if not out[0] < out[1]:
             self.fail(f"{where}: upperLimit", f"must be above the lower limit ({out[1]:g} m"
                       f" <= {out[0]:g} m above the origin's ground)")
+        self._last_agl = (agl[0], agl[1])
         return out[0], out[1]
 
     def _lon_lat(self, value: Any, where: str) -> tuple[float, float]:

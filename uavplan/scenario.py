@@ -238,25 +238,30 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
         v.fail("airspace", "expected a list of zone file names")
     note = ""
+    model = None
+    if "terrain" in data:
+        from .world.terrain_scene import read_model
+
+        model = read_model(v, data["terrain"], source, Origin(lat, lon, alt), bmin, bmax,
+                           tuple(terrain))
+    elif terrain:
+        v.fail("terrain", "--terrain needs a \"terrain\" section giving min_agl")
     if files or airspace:
         base = Path(source).parent
         paths = [base / f for f in files] + [Path(f) for f in airspace]
         nfz, note = _with_airspace(nfz, paths, Origin(lat, lon, alt), bmin, bmax,
-                                   clearance, at, tuple(ignore))
+                                   clearance, at, tuple(ignore), model)
     zones = parse_zones(v, nfz, "nfz")
     names = zone_names(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
 
     points = {key: v.vec3(data[key], key) for key in ("start", "goal")}
     ground = None
-    if "terrain" in data:
+    if model is not None:
         from .world.terrain_scene import parse_terrain
 
         ground, points["start"], points["goal"] = parse_terrain(
-            v, data["terrain"], source, Origin(lat, lon, alt), bmin, bmax, points["start"],
-            points["goal"], tuple(terrain))
-    elif terrain:
-        v.fail("terrain", "--terrain needs a \"terrain\" section giving min_agl")
+            v, data["terrain"], model, bmin, bmax, points["start"], points["goal"])
     for key in ("start", "goal"):
         p = points[key]
         if np.any(p < bmin) or np.any(p > bmax):
@@ -300,14 +305,19 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
 
 
 def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, clearance,
-                   at, ignore) -> tuple[list, str]:
+                   at, ignore, model=None) -> tuple[list, str]:
     """``nfz`` plus the zone files' zones (with their names) that are active, not ignored
     and can reach the bounds (or the ground below them) within the clearance + 1 m; and a
-    summary line."""
+    summary line. With a ground ``model`` (terrain) AGL limits are lifted onto it."""
     from .airspace import reaching, read_airspace, select
 
     read = [z for path in paths for z in read_airspace(path, origin)]
     active = select(read, at, ignore)
+    if model is not None:
+        from .world.terrain_zones import on_terrain
+
+        for zone in active:
+            zone.entry = on_terrain(zone.entry, zone.agl, model, float(bmin[2]))
     entries = [z.entry if z.name is None else {**z.entry, "name": z.name} for z in active]
     near = reaching(entries, bmin, bmax, clearance + 1.0)
     kept = [e for e, ok in zip(entries, near, strict=True) if ok]

@@ -102,11 +102,10 @@ class TerrainSetting:
         return f"{self.min_agl:g}..{self.max_agl:g} m above ground"
 
 
-def parse_terrain(v, section: Any, source: str, origin, bounds_min: np.ndarray,
-                  bounds_max: np.ndarray, start: np.ndarray, goal: np.ndarray,
-                  extra: tuple = ()) -> tuple[TerrainSetting, np.ndarray, np.ndarray]:
-    """The validated ``terrain`` section (``v``: the scenario's field reader), and
-    ``start`` and ``goal`` ([x, y, height above ground]) placed in the local frame."""
+def read_model(v, section: Any, source: str, origin, bounds_min: np.ndarray,
+               bounds_max: np.ndarray, extra: tuple = ()) -> Terrain:
+    """The ground model the ``terrain`` section's files and ``extra`` give, checked to
+    cover some of the bounds."""
     section = v.obj(section, "terrain", required=("files", "min_agl"), allowed=("max_agl",))
     files = section["files"]
     if not isinstance(files, list) or not all(isinstance(f, str) and f for f in files):
@@ -114,6 +113,21 @@ def parse_terrain(v, section: Any, source: str, origin, bounds_min: np.ndarray,
     paths = [Path(source).parent / f for f in files] + [Path(f) for f in extra]
     if not paths:
         v.fail("terrain.files", "no elevation file: name one here or give --terrain FILE")
+    try:
+        model = Terrain.read(paths, origin)
+    except TerrainError as err:
+        v.fail("terrain", str(err))
+    _check_coverage(v, model, bounds_min, bounds_max)
+    return model
+
+
+def parse_terrain(v, section: Any, model: Terrain, bounds_min: np.ndarray,
+                  bounds_max: np.ndarray, start: np.ndarray, goal: np.ndarray
+                  ) -> tuple[TerrainSetting, np.ndarray, np.ndarray]:
+    """The validated ``terrain`` section (``v``: the scenario's field reader) over
+    ``model`` (:func:`read_model`), and ``start`` and ``goal`` ([x, y, height above
+    ground]) placed in the local frame."""
+    section = v.obj(section, "terrain", required=("files", "min_agl"), allowed=("max_agl",))
     min_agl = v.number(section["min_agl"], "terrain.min_agl")
     if min_agl < 0:
         v.fail("terrain.min_agl", f"must be >= 0 m (got {min_agl:g})")
@@ -126,11 +140,6 @@ def parse_terrain(v, section: Any, source: str, origin, bounds_min: np.ndarray,
         v.bounded(max_agl, "terrain.max_agl", 0.0, MAX_AGL, "height above ground (m)")
     if bounds_min[2] == bounds_max[2]:
         v.fail("terrain", "a planar scenario (bounds min z = max z) cannot follow the ground")
-    try:
-        model = Terrain.read(paths, origin)
-    except TerrainError as err:
-        v.fail("terrain", str(err))
-    _check_coverage(v, model, bounds_min, bounds_max)
     placed, grounds = [], []
     for key, point in (("start", start), ("goal", goal)):
         ground = float(model.ground(point[None, :2])[0])
