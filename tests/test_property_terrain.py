@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from uavplan.cli import main
-from uavplan.scenario import load_scenario
+from uavplan.world.scenario import load_scenario
 
 STEP = 1.0 / 3600  # degree: 1 arcsecond posts (31 m north, 21 m east here)
 SIZE = 160  # posts a side

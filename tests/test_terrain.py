@@ -20,7 +20,7 @@ from dem_reference import (
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from uavplan.scenario import Origin
+from uavplan.world.geodesy import Origin
 from uavplan.world.terrain import Terrain
 from uavplan.world.terrain_files import TerrainError, read_grids
 

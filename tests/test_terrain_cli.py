@@ -158,7 +158,7 @@ def test_repo_example_plans(tmp_path):
 def _flight_log(tmp_path, points, name):
     from flightlog_writers import fly, write_tlog
 
-    from uavplan.scenario import Origin
+    from uavplan.world.geodesy import Origin
 
     origin = Origin(**ORIGIN)
     home = points[0] - [0, 0, points[0][2] - 0.2]  # Adliswil's ground is 457.2 m
@@ -194,8 +194,8 @@ def test_plot_of_a_terrain_scene_draws_the_profile_and_contours(tmp_path):
     from matplotlib import pyplot as plt
 
     from uavplan.planning.terrain_route import plan_terrain
-    from uavplan.plot import save_plan_figure
-    from uavplan.scenario import parse_scenario
+    from uavplan.view.plot import save_plan_figure
+    from uavplan.world.scenario import parse_scenario
 
     result = plan_terrain(parse_scenario(albis(), source=str(tmp_path / "albis.json")))
     drawn = []
@@ -241,8 +241,8 @@ def test_agl_zone_limits_are_lifted_onto_the_dem(tmp_path):
     under it, its ceiling 60 m above the highest (both as local z, origin 457 m)."""
     from dem_reference import local_to_geodetic
 
-    from uavplan.geodesy import local2geodetic
-    from uavplan.scenario import Origin, load_scenario
+    from uavplan.world.geodesy import Origin, local2geodetic
+    from uavplan.world.scenario import load_scenario
 
     square = np.array([[-1400, -100, 0], [-1200, -100, 0], [-1200, 100, 0], [-1400, 100, 0]],
                       float)

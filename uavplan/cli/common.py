@@ -12,7 +12,7 @@ from typing import Any
 
 import click
 
-from ..errors import UavplanError
+from ..core.errors import UavplanError
 
 
 def report_errors(command: Callable[..., Any]) -> Callable[..., Any]:
@@ -96,14 +96,14 @@ def terrain_option(command):
 def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
                        loader: Callable[..., Any] | None = None, terrain=()):
     """The scenario with its and ``--airspace``'s zone files and ``--terrain``'s elevation
-    files (read by ``loader``, default :func:`uavplan.scenario.load_scenario`); prints
-    their summary."""
+    files (read by ``loader``, default :func:`uavplan.world.scenario.load_scenario`);
+    prints their summary."""
     if loader is None:
-        from ..scenario import load_scenario as loader
+        from ..world.scenario import load_scenario as loader
 
     at = None
     if at_time is not None:
-        from ..airspace import parse_time
+        from ..world.zonefiles import parse_time
 
         at = parse_time(at_time)
     extra = {"terrain": tuple(terrain)} if terrain else {}

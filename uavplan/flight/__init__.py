@@ -1,1 +1,1 @@
-"""Flight logs and the judgement of flown tracks."""
+"""Flight logs and their judgement against the scenario's zones."""

@@ -1,6 +1,6 @@
 """A flown track's height above the ground: lowest and highest, when and where.
 
-The airborne window of the track (:func:`uavplan.track_check.check_track`) is judged
+The airborne window of the track (:func:`uavplan.flight.judge.check_track`) is judged
 segment by segment against the conservative envelope of the scenario's terrain
 (:meth:`uavplan.world.terrain.Terrain.segments`, footprint = the track itself): the
 lowest a segment can be above the highest post of every cell it touches, the highest
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 SPOT = 5.0  # m in plan view: the climb and the landing descent stay this near their spot
 

@@ -1,1 +1,1 @@
-"""Planners: routes, profiles and swarms in the local frame."""
+"""From a scenario to a path: the default pipeline, its solvers, the swarms."""

@@ -1,6 +1,6 @@
 """The swarm's terrain penalty: how far sampled paths leave the height band.
 
-The paper's PSO variants know no ground. With terrain their cost (:class:`uavplan.cost.
+The paper's PSO variants know no ground. With terrain their cost (:class:`uavplan.planning.cost.
 SwarmCost`) adds, per sample, how far (m) it is below the band's floor or above its
 ceiling, divided by :data:`DEPTH_SCALE`, at the same weight as a zone's depth. The band is
 laid out once on a plan-view raster over the bounds (cells of :data:`CELL` m): the floor of

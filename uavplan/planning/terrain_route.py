@@ -3,8 +3,9 @@ that keeps the height band above the conservative ground envelope.
 
 1. **Tracks.** The straight start-goal track, and the exact shortest plan-view track
    around every zone seen as a full column over the bounds' heights
-   (:func:`uavplan.exact.corridor_route` on :meth:`uavplan.columns.Columns.discs` for
-   the whole band: conservative, a zone is never flown over or under).
+   (:func:`uavplan.planning.exact.corridor_route` on
+   :meth:`uavplan.planning.columns.Columns.discs` for the whole band: conservative, a
+   zone is never flown over or under).
 2. **Corridor.** The track is cut into pieces of at most
    :attr:`uavplan.world.terrain.Terrain.step` m. Over piece k the path's height AMSL
    must stay in ``[L_k, U_k]``: ``L_k`` = the highest post of every cell the piece's
@@ -33,9 +34,9 @@ import time
 
 import numpy as np
 
-from ..cost import path_lengths
-from ..errors import InputError
-from ..flyable import ROUNDING_MARGIN, geodetic_up, required_clearance
+from ..core.errors import InputError
+from .cost import path_lengths
+from .flyable import ROUNDING_MARGIN, geodetic_up, required_clearance
 
 UNKNOWN = "over unknown ground"
 SLACK = 0.05  # m the corridor is tightened by on each side: rounding (2 cm) and the bow
@@ -43,14 +44,16 @@ SPLIT = 1000.0  # m: longest leg in plan view (bow from the profile <= 0.02 m)
 EARTH_RADIUS_MIN = 6.3e6  # m
 
 
-def plan_terrain(scenario, progress=None):
+def plan_terrain(scenario, progress=None, corridor: tuple[float, float, float] = (400, 3, 0.05)):
     """Plan ``scenario`` (with ``terrain``) by tracks and profiles; a
-    :class:`~uavplan.result.PlanResult`, ``algorithm`` ``"auto"``."""
+    :class:`~uavplan.planning.result.PlanResult`, ``algorithm`` ``"auto"``. ``corridor``:
+    the most discs and misses of the corridor search around zones, and the inflation (m)
+    beyond the clearance (:mod:`uavplan.planning.auto`'s)."""
     began = time.perf_counter()
     need = required_clearance(scenario)
     radius = scenario.clearance + ROUNDING_MARGIN
     best, reasons, unknown = None, [], []
-    for name, track in _tracks(scenario, need):
+    for name, track in _tracks(scenario, need, corridor):
         points, why = profile_route(scenario, track, radius)
         if points is None:
             reasons.append(f"{name} track: {why}")
@@ -73,25 +76,25 @@ def plan_terrain(scenario, progress=None):
     return _result(scenario, best, began, "; ".join(reasons))
 
 
-def _tracks(scenario, need: float):
+def _tracks(scenario, need: float, corridor):
     """(name, plan-view polyline (n, 2)) candidates, shortest first: straight, then
     around every zone (when some zone is near the straight one)."""
     start, goal = scenario.start[:2].astype(float), scenario.goal[:2].astype(float)
     yield "straight", np.vstack([start, goal])
     if not scenario.nfz_count:
         return
-    from ..auto import MAX_DISCS, MAX_MISSES, ROUTE_INFLATE
-    from ..columns import Columns
-    from ..exact import corridor_route
+    from .columns import Columns
+    from .exact import corridor_route
 
     columns = Columns.of(scenario.zones)
-    reach = need + ROUTE_INFLATE
+    max_discs, max_misses, inflate = corridor
+    reach = need + inflate
     centers, radii, polygons = columns.discs(reach, float(scenario.bounds_min[2]),
                                              float(scenario.bounds_max[2]))
     bmin, bmax = scenario.bounds_min, scenario.bounds_max
     walls = [[1.0, 0.0, bmax[0]], [-1.0, 0.0, -bmin[0]], [0.0, 1.0, bmax[1]],
              [0.0, -1.0, -bmin[1]]]
-    found = corridor_route(start, goal, centers, radii, walls, MAX_DISCS, MAX_MISSES,
+    found = corridor_route(start, goal, centers, radii, walls, max_discs, max_misses,
                            polygons)
     if found.route is not None:
         yield "around-zones", found.route.polyline(max_bulge=0.01)
@@ -238,7 +241,7 @@ def _check(scenario, points: np.ndarray, need: float, radius: float) -> str:
 
 
 def _result(scenario, best, began: float, reason: str):
-    from ..result import PlanResult
+    from .result import PlanResult
 
     if best is None:
         path = np.vstack([scenario.start, scenario.goal]).astype(float)

@@ -2,7 +2,7 @@
 
 Heights are metres above mean sea level (AMSL), as the files give them. Points come
 in the scenario's local ENU metres and are placed on the files' grids through
-:mod:`uavplan.geodesy` (WGS84, pymap3d) and, for projected files, PROJ — never by a
+:mod:`uavplan.world.geodesy` (WGS84, pymap3d) and, for projected files, PROJ — never by a
 flat-earth formula of our own.
 
 **The conservative envelope.** A DEM's *cells* are the squares between four posts;
@@ -59,7 +59,7 @@ class LegTerrain:
 @dataclass(frozen=True, eq=False)
 class Terrain:
     """Elevation grids (:class:`~uavplan.world.terrain_files.Grid`) placed for a local
-    frame whose origin is ``origin`` (:class:`uavplan.scenario.Origin`)."""
+    frame whose origin is ``origin`` (:class:`uavplan.world.geodesy.Origin`)."""
 
     grids: tuple[Grid, ...]
     origin: object
@@ -76,14 +76,14 @@ class Terrain:
     # -- frames -------------------------------------------------------------------
     def latlon(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Latitude and longitude (degrees) of local ENU ``points`` (n, 3)."""
-        from ..geodesy import local2geodetic
+        from .geodesy import local2geodetic
 
         geo = local2geodetic(np.asarray(points, float).reshape(-1, 3), self.origin)
         return geo[:, 0], geo[:, 1]
 
     def amsl(self, points: np.ndarray) -> np.ndarray:
         """Height AMSL (m) of local ENU ``points`` (n, 3)."""
-        from ..geodesy import local2geodetic
+        from .geodesy import local2geodetic
 
         return local2geodetic(np.asarray(points, float).reshape(-1, 3), self.origin)[:, 2]
 

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 HGT_VOID = -32768
 _HGT_SIZES = {1201: "3″", 3601: "1″"}

@@ -12,11 +12,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import InputError
-from .fileio import write_atomic
+from ..core.errors import InputError
+from ..core.fileio import write_atomic
 
 if TYPE_CHECKING:  # planner imports scipy: not at CLI start-up
-    from .planner import PlanResult
+    from ..planning.planner import PlanResult
 
 
 def pyplot() -> Any:
@@ -78,7 +78,7 @@ def save_plan_figure(result: PlanResult, path: str | Path) -> None:
     )
     terrain = result.scenario.terrain is not None
     if terrain:
-        from .view.terrain_plot import draw_contours
+        from .terrain_plot import draw_contours
 
         draw_contours(axes[0, 0], result)
     draw_top_view(axes[0, 0], result)
@@ -87,7 +87,7 @@ def save_plan_figure(result: PlanResult, path: str | Path) -> None:
         f" min clearance {result.min_clearance:.2f} m"
     )
     if terrain:
-        from .view.terrain_plot import draw_profile as draw_ground_profile
+        from .terrain_plot import draw_profile as draw_ground_profile
 
         draw_ground_profile(axes[1, 0], result)
     elif not planar:
