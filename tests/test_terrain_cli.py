@@ -162,8 +162,12 @@ def _flight_log(tmp_path, points, name):
 
     origin = Origin(**ORIGIN)
     home = points[0] - [0, 0, points[0][2] - 0.2]  # Adliswil's ground is 457.2 m
-    flight = fly(np.vstack([home, points, points[-1] - [0, 0, 100]]), origin, speed=15.0,
-                 rate=2.0, ground=home[2])
+    from dem_reference import local_to_geodetic
+
+    geo = local_to_geodetic(points[-1:], ORIGIN)
+    landed = points[-1] - [0, 0, geo[0, 2] - _ground(geo[:, 0], geo[:, 1])[0]]  # on the DEM
+    flight = fly(np.vstack([home, points, landed]), origin, speed=15.0, rate=2.0,
+                 ground=home[2])
     log = tmp_path / name
     write_tlog(log, flight)
     return log
