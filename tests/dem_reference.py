@@ -100,7 +100,9 @@ def tiff_height(path: Path, lat, lon) -> np.ndarray:
 
 
 def local_to_geodetic(points: np.ndarray, origin: dict) -> np.ndarray:
-    """Local ENU (n, 3) -> (lat, lon, h) by textbook ECEF and Bowring's iteration."""
+    """Local (n, 3) -> (lat, lon, h), textbook ECEF and Bowring's iteration, in the frame
+    of :mod:`uavplan.world.geodesy`: (x, y) the ENU east and north of the point's foot at
+    the origin's altitude (found along the tangent plane's normal), h = origin.alt + z."""
     p0, l0 = math.radians(origin["lat"]), math.radians(origin["lon"])
     n0 = A / math.sqrt(1 - E2 * math.sin(p0) ** 2)
     base = np.array([(n0 + origin["alt"]) * math.cos(p0) * math.cos(l0),
@@ -109,7 +111,17 @@ def local_to_geodetic(points: np.ndarray, origin: dict) -> np.ndarray:
     east = np.array([-math.sin(l0), math.cos(l0), 0.0])
     north = np.array([-math.sin(p0) * math.cos(l0), -math.sin(p0) * math.sin(l0), math.cos(p0)])
     up = np.array([math.cos(p0) * math.cos(l0), math.cos(p0) * math.sin(l0), math.sin(p0)])
-    xyz = base + np.asarray(points, float) @ np.array([east, north, up])
+    points = np.asarray(points, float).reshape(-1, 3)
+    lift = np.zeros(len(points))
+    for _ in range(6):  # the foot: the height above the ellipsoid back to origin.alt
+        enu = np.column_stack([points[:, :2], lift])
+        lat, lon, h = _geodetic(base + enu @ np.array([east, north, up]))
+        lift = lift - (h - origin["alt"])
+    return np.column_stack([np.degrees(lat), np.degrees(lon), origin["alt"] + points[:, 2]])
+
+
+def _geodetic(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ECEF (n, 3) m -> latitude, longitude (radians), height above the ellipsoid (m)."""
     x, y, z = xyz.T
     lon = np.arctan2(y, x)
     r = np.hypot(x, y)
@@ -119,7 +131,7 @@ def local_to_geodetic(points: np.ndarray, origin: dict) -> np.ndarray:
         h = r / np.cos(lat) - n
         lat = np.arctan2(z, r * (1 - E2 * n / (n + h)))
     n = A / np.sqrt(1 - E2 * np.sin(lat) ** 2)
-    return np.column_stack([np.degrees(lat), np.degrees(lon), r / np.cos(lat) - n])
+    return lat, lon, r / np.cos(lat) - n
 
 
 def sampled_agl(points: np.ndarray, origin: dict, height, spacing: float = 1.0,

@@ -269,3 +269,82 @@ def test_agl_zone_limits_are_lifted_onto_the_dem(tmp_path):
     ground = _ground(geo[:, 0], geo[:, 1]) - ORIGIN["alt"]  # local z, near enough here
     assert ground.min() - 60 <= prisms.floors[0] <= ground.min() + 0.5  # not flat z = 0
     assert prisms.ceilings[0] >= ground.max() + 60 - 0.5
+
+
+def _zone_files(ring: list) -> dict:
+    """The same square, floor at the ground (AGL), ceiling 60 m AGL, in every layout the
+    zone reader knows (OpenAIP: GND; ED-318: a layer; ED-269 both layouts; a mixed one:
+    floor 0 m AGL, ceiling 1500 m AMSL, the AMSL limit stays as it is)."""
+    volume = {"uomDimensions": "M", "lowerLimit": 0, "lowerVerticalReference": "AGL",
+              "upperLimit": 60, "upperVerticalReference": "AGL",
+              "horizontalProjection": {"type": "Polygon", "coordinates": [ring]}}
+    polygon = {"type": "Polygon", "coordinates": [ring]}
+    gnd = {"lowerCeiling": {"value": 0, "unit": "M", "referenceDatum": "GND"},
+           "upperCeiling": {"value": 60, "unit": "M", "referenceDatum": "GND"}}
+    return {
+        "ed269-list": {"UASZoneList": [{"identifier": "ridge", "geometry": [volume]}]},
+        "ed269-features": {"features": [{"identifier": "ridge", "geometry": [volume]}]},
+        "ed318": {"type": "FeatureCollection", "features": [{
+            "type": "Feature", "properties": {"identifier": "ridge"},
+            "geometry": {**polygon, "layer": {"lower": 0, "lowerReference": "AGL",
+                                              "upper": 60, "upperReference": "AGL"}}}]},
+        "openaip": {"type": "FeatureCollection", "features": [{
+            "type": "Feature", "id": "ridge", "geometry": polygon, "properties": gnd}]},
+        "mixed": {"type": "FeatureCollection", "features": [{
+            "type": "Feature", "id": "ridge", "geometry": polygon,
+            "properties": {"lowerLimit": 0, "lowerVerticalReference": "AGL",
+                           "upperLimit": 1500, "upperVerticalReference": "AMSL"}}]},
+    }
+
+
+@pytest.mark.parametrize("layout", ["ed269-list", "ed269-features", "ed318", "openaip",
+                                    "mixed"])
+def test_agl_limits_of_every_zone_file_layout_are_lifted(tmp_path, layout):
+    """Each layout's AGL limits go onto the DEM (the ridge top is ~300 m above the
+    origin's level, so a floor or ceiling left on z = 0 fails); an AMSL one does not."""
+    from dem_reference import local_to_geodetic
+
+    from uavplan.world.geodesy import Origin, local2geodetic
+    from uavplan.world.scenario import load_scenario
+
+    square = np.array([[-1400, -100, 0], [-1200, -100, 0], [-1200, 100, 0], [-1400, 100, 0]],
+                      float)
+    geo = local2geodetic(square, Origin(**ORIGIN))
+    ring = [[float(lon), float(lat)] for lat, lon, _ in geo]
+    (tmp_path / "zones.json").write_text(json.dumps(_zone_files(ring + ring[:1])[layout]))
+    data = albis()
+    data["airspace"] = ["zones.json"]
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(data))
+    prisms = load_scenario(path).zones.prisms
+    grid = np.array(np.meshgrid(np.linspace(-1400, -1200, 21),
+                                np.linspace(-100, 100, 21))).reshape(2, -1).T
+    geo = local_to_geodetic(np.column_stack([grid, np.zeros(len(grid))]), ORIGIN)
+    ground = _ground(geo[:, 0], geo[:, 1]) - ORIGIN["alt"]
+    assert ground.min() > 200  # the test's premise: z = 0 is far below this ground
+    assert ground.min() - 60 <= prisms.floors[0] <= ground.min() + 0.5
+    ceiling = 1500 - ORIGIN["alt"] if layout == "mixed" else ground.max() + 60
+    assert prisms.ceilings[0] >= ceiling - 0.5
+    if layout == "mixed":
+        assert prisms.ceilings[0] == pytest.approx(ceiling)
+
+
+def test_a_land_over_terrain_descends_to_the_dem_ground_under_the_goal(tmp_path):
+    """--end land: the exporter's descent and check's replay both end on the DEM ground
+    under the goal (not on home's level, nor on the origin's), and check passes."""
+    from uavplan.mission.formats import read_mission
+    from uavplan.mission.safety import flown_route
+    from uavplan.world.scenario import load_scenario
+
+    path = tmp_path / "albis.json"
+    path.write_text(json.dumps(albis()))
+    out = tmp_path / "albis.plan"
+    result = _run(["plan", path, "-q", "-o", out, "--end", "land"])
+    assert result.exit_code == 0, result.output
+    check = _run(["check", out, path])
+    assert check.exit_code == 0, check.output
+    scenario = load_scenario(path)
+    route = flown_route(read_mission(out), scenario)
+    goal_ground = scenario.terrain.goal_ground - ORIGIN["alt"]
+    assert abs(goal_ground - scenario.terrain.start_ground + ORIGIN["alt"]) > 20  # premise
+    assert route.points[-1][2] == pytest.approx(goal_ground, abs=0.05)

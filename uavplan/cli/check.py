@@ -10,12 +10,18 @@ import numpy as np
 from ..core.errors import UnsafeMissionError
 from ..link.storage import FENCE_STORES, fence_shapes
 from ..mission.fence import fence_clearances
-from ..mission.formats import read_mission
 from ..mission.model import Mission
 from ..mission.safety import SafetyReport, assess
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..world.scenario import Scenario, load_scenario
-from .common import FiniteRange, airspace_options, load_with_airspace, report_errors, terrain_option
+from .common import (
+    FiniteRange,
+    airspace_options,
+    load_with_airspace,
+    read_mission_with_home,
+    report_errors,
+    terrain_option,
+)
 
 
 @click.command("check")
@@ -47,10 +53,11 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
       uavplan check missions/irchel-park.plan missions/irchel-park.json
       uavplan check missions/irchel-park.waypoints missions/irchel-park.json --track-margin 0.5
     """
-    loaded = read_mission(mission)
+    loaded = read_mission_with_home(mission)
     margin = track_margin(loaded.firmware, track_margin_m)
     zones = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet=False,
-                               loader=load_scenario, terrain=terrain)
+                               loader=load_scenario, margin=margin,
+                               around=mission_positions(loaded), terrain=terrain)
     report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
     if report.terrain is not None:
@@ -64,6 +71,15 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
         raise UnsafeMissionError(
             f"{mission}: {len(problems)} unsafe or unverifiable leg(s); first: {problems[0]}"
         )
+
+
+def mission_positions(mission) -> np.ndarray:
+    """(n, 2) latitude, longitude degrees of the mission's home and positional items (an
+    item at 0, 0 is a command without a position)."""
+    items = [(i.x / 1e7, i.y / 1e7) for i in mission.items if i.x or i.y]
+    if mission.home is not None:
+        items.append((mission.home.lat, mission.home.lon))
+    return np.array(items, float).reshape(-1, 2)
 
 
 def fence_notes(mission: Mission, report: SafetyReport, scenario: Scenario,

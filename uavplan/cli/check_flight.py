@@ -12,11 +12,16 @@ from ..core.errors import UnsafeMissionError
 from ..flight.glitches import MAX_SPEED
 from ..flight.judge import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
 from ..flight.logs import SOURCES, read_flights
-from ..mission.formats import read_mission
 from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
 from ..world.scenario import load_scenario
-from .common import airspace_options, load_with_airspace, report_errors, terrain_option
+from .common import (
+    airspace_options,
+    load_with_airspace,
+    read_mission_with_home,
+    report_errors,
+    terrain_option,
+)
 
 
 @click.command("check-flight")
@@ -74,14 +79,17 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
       uavplan check-flight tests/flightlogs/clean.tlog missions/irchel-park.json \\
           --airspace missions/airspace/irchel-ed269.json --at 2026-07-01T10:00Z
     """
-    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
-                                         quiet, loader=load_scenario, terrain=terrain)
     flights = read_flights(log)
+    judged = np.concatenate([np.column_stack([t.lat, t.lon]) for t in flights]) if flights \
+        else None
+    loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
+                                         quiet, loader=load_scenario, around=judged,
+                                         terrain=terrain)
     route = None
     home_alt = None
     notes: list[str] = []
     if mission_file is not None:
-        mission = read_mission(mission_file)
+        mission = read_mission_with_home(mission_file)
         planned = flown_route(mission, loaded_scenario)
         route = planned.points
         home_alt = mission.home.alt if mission.home is not None else None

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..core.errors import InputError
 from .cost import path_lengths
-from .flyable import ROUNDING_MARGIN, geodetic_up, required_clearance
+from .flyable import ROUNDING_MARGIN, required_clearance
 
 UNKNOWN = "over unknown ground"
 SLACK = 0.05  # m the corridor is tightened by on each side: rounding (2 cm) and the bow
@@ -142,9 +142,8 @@ def profile_route(scenario, track: np.ndarray, radius: float
     where, height = _split(where, height)
     plan = np.column_stack([np.interp(where, s, xy[:, 0]), np.interp(where, s, xy[:, 1])])
     points = np.column_stack([plan, model.local_z(plan, height)])
-    up = geodetic_up(np.vstack([scenario.start, scenario.goal]), scenario)
-    points[0] = scenario.start + (first - ends[0]) * up[0]  # on the geodetic vertical
-    points[-1] = scenario.goal + (last - ends[1]) * up[1]
+    points[0] = scenario.start + [0.0, 0.0, first - ends[0]]  # on the (local) vertical
+    points[-1] = scenario.goal + [0.0, 0.0, last - ends[1]]
     if first != ends[0]:
         points = np.vstack([scenario.start, points])
     if last != ends[1]:

@@ -1,7 +1,9 @@
 """Scenario files: the airspace a plan is made in.
 
-A scenario is JSON. Coordinates are metres in a local ENU frame (x east, y north,
-z up) whose (0, 0, 0) is ``origin`` (WGS84 degrees, ``alt`` metres AMSL)::
+A scenario is JSON. Coordinates are metres in a local frame (x east, y north, z up
+the height above ``origin.alt``; :mod:`uavplan.world.geodesy`) whose (0, 0, 0) is ``origin``
+(WGS84 degrees, ``alt`` metres AMSL); the bounds reach at most :data:`MAX_RANGE` from
+it::
 
     {
       "name": "demo",
@@ -56,6 +58,11 @@ from .zones import Cylinders, Prisms, Spheres, Zones
 PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
 ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.planning.auto)
 
+# m: how far (plan view) the bounds may reach from the origin. uavplan's straight legs are
+# straight in its plan view (uavplan.world.geodesy), an autopilot's in its own horizontal
+# frame about home; the two part by about L^2 d / 8R^2 for a leg of L m d m out (< 3 mm
+# for 2 km legs at 200 km) and the plan view's scale drifts by d^2/2R^2 (5e-4 at 200 km).
+MAX_RANGE = 200_000.0
 ALTITUDE_RANGE = (-500.0, 10_000.0)  # m AMSL: origin.alt (Dead Sea shore to 10 km)
 # Largest planner settings accepted. They bound memory (the swarm evaluates
 # particles x samples path segments at once, ~1 KB each with the zone tests) and
@@ -167,25 +174,33 @@ _REQUIRED = ("origin", "bounds", "start", "goal")
 
 
 def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
-                  ignore: tuple[str, ...] = (), terrain: tuple = ()) -> Scenario:
+                  ignore: tuple[str, ...] = (), margin: float = 0.0,
+                  around: np.ndarray | None = None, terrain: tuple = ()) -> Scenario:
     """Read and validate a scenario JSON file.
 
-    ``airspace`` adds zone files (ED-269 or GeoJSON, :mod:`uavplan.world.zonefiles`) to those
-    the scenario's ``airspace`` list names (relative to the scenario file); ``at`` (an
-    aware datetime) and ``ignore`` (restrictions) filter their zones. ``terrain`` adds
-    elevation files to the ``terrain`` section's (:mod:`uavplan.world.terrain_scene`).
+    ``airspace`` adds zone files (ED-269, ED-318 or GeoJSON, :mod:`uavplan.world.zonefiles`) to
+    those the scenario's ``airspace`` list names (relative to the scenario file); ``at``
+    (an aware datetime) and ``ignore`` (restrictions) filter their zones. A file zone is
+    kept when it can come within the clearance + ``margin`` (m: the track margin the
+    judged legs must also keep) + 1 m of the bounds (down to the ground), or, given
+    ``around`` ((n, 2) latitude, longitude degrees: a mission's or a track's positions,
+    judged wherever they are), of the box holding the bounds and those positions, at
+    any height. ``terrain`` adds elevation files to the ``terrain`` section's
+    (:mod:`uavplan.world.terrain_scene`); with terrain, zones' AGL limits are lifted onto
+    the DEM before that test.
     """
     path = Path(path)
     text = read_input(path, "scenario", ScenarioError)
     if not text.strip():
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
     return parse_scenario(_Validator(str(path)).decode(text), source=str(path),
-                          airspace=airspace, at=at, ignore=ignore, terrain=terrain)
+                          airspace=airspace, at=at, ignore=ignore, margin=margin,
+                          around=around, terrain=terrain)
 
 
 def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
-                   at: Any = None, ignore: tuple[str, ...] = (),
-                   terrain: tuple = ()) -> Scenario:
+                   at: Any = None, ignore: tuple[str, ...] = (), margin: float = 0.0,
+                   around: np.ndarray | None = None, terrain: tuple = ()) -> Scenario:
     """Validate a decoded scenario dict; see the module docstring for the format."""
     v = _Validator(source)
     if not isinstance(data, dict):
@@ -214,6 +229,10 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
             v.fail("bounds", f"min[{axis}] = {lo:g} is greater than max[{axis}] = {hi:g}")
         if axis < 2 and lo == hi:
             v.fail("bounds", f"min[{axis}] equals max[{axis}]: the box has no area")
+    reach = float(np.hypot(*np.maximum(np.abs(bmin[:2]), np.abs(bmax[:2]))))  # farthest corner
+    if reach > MAX_RANGE:
+        v.fail("bounds", f"the box reaches {reach / 1000:,.1f} km from the origin, more than the"
+               f" {MAX_RANGE / 1000:g} km uavplan plans within: put the origin near the scene")
 
     clearance = v.number(data.get("clearance", 0.0), "clearance")
     if clearance < 0:
@@ -239,7 +258,7 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
         base = Path(source).parent
         paths = [base / f for f in files] + [Path(f) for f in airspace]
         nfz, note = _with_airspace(nfz, paths, Origin(lat, lon, alt), bmin, bmax,
-                                   clearance, at, tuple(ignore), model)
+                                   clearance + margin, at, tuple(ignore), around, model)
     zones = parse_zones(v, nfz, "nfz")
     names = zone_names(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
@@ -294,13 +313,31 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
 
 
 def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, clearance,
-                   at, ignore, model=None) -> tuple[list, str]:
+                   at, ignore, around, model=None) -> tuple[list, str]:
     """``nfz`` plus the zone files' zones (with their names) that are active, not ignored
-    and can reach the bounds (or the ground below them) within the clearance + 1 m; and a
-    summary line. With a ground ``model`` (terrain) AGL limits are lifted onto it."""
-    from .zonefiles import reaching, read_airspace, select
+    and can come within ``clearance`` (m; with any track margin) + 1 m of the region
+    (:func:`load_scenario`); and the summary lines (with the files' warnings). With a
+    ground ``model`` (terrain) AGL limits are lifted onto it first."""
+    from .zonefiles import Region, reaching, read_zone_file, select
 
-    read = [z for path in paths for z in read_airspace(path, origin)]
+    low, high = np.array(bmin, float), np.array(bmax, float)
+    low[2] = min(low[2], 0.0)  # the climb and landing columns
+    geo = np.empty((0, 2)) if around is None else np.asarray(around, float).reshape(-1, 2)
+    geo = geo[np.all(np.isfinite(geo), axis=1) & (np.abs(geo[:, 0]) <= 90.0)
+              & (np.abs(geo[:, 1]) <= 180.0)]
+    if len(geo):
+        from .geodesy import geodetic2local
+
+        local = geodetic2local(np.column_stack([geo, np.full(len(geo), origin.alt)]), origin)
+        low[:2] = np.minimum(low[:2], local[:, :2].min(axis=0))
+        high[:2] = np.maximum(high[:2], local[:, :2].max(axis=0))
+        low[2], high[2] = -np.inf, np.inf
+        low[:2] = np.maximum(low[:2], -MAX_COORDINATE)
+        high[:2] = np.minimum(high[:2], MAX_COORDINATE)
+    reach = clearance + 1.0
+    region = Region(low, high, reach)
+    files = [read_zone_file(path, origin, region) for path in paths]
+    read = [z for f in files for z in f.zones]
     active = select(read, at, ignore)
     if model is not None:
         from .terrain_zones import on_terrain
@@ -308,11 +345,19 @@ def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, cle
         for zone in active:
             zone.entry = on_terrain(zone.entry, zone.agl, model, float(bmin[2]))
     entries = [z.entry if z.name is None else {**z.entry, "name": z.name} for z in active]
-    near = reaching(entries, bmin, bmax, clearance + 1.0)
+    near = reaching(entries, low, high, reach)
     kept = [e for e, ok in zip(entries, near, strict=True) if ok]
-    note = (f"airspace: {len(read)} zone(s) read from {len(paths)} file(s), {len(active)}"
-            f" active and not ignored, {len(kept)} kept (the others cannot reach the bounds)")
-    return list(nfz) + kept, note
+    skipped = sum(f.skipped for f in files)
+    faulty = sum(f.skipped_faulty for f in files)
+    outside = ""
+    if skipped:
+        outside = f" ({skipped:,} more outside the region skipped unread"
+        outside += f", {faulty:,} of them with unreadable positions)" if faulty else ")"
+    note = (f"airspace: {len(read)} zone(s) read from {len(paths)} file(s){outside},"
+            f" {len(active)} active and not ignored, {len(kept)} kept (the others cannot"
+            " reach the bounds)")
+    lines = [note] + [f"warning: {w}" for f in files for w in f.warnings]
+    return list(nfz) + kept, "\n".join(lines)
 
 
 _SHAPE_KEYS = {

@@ -82,20 +82,15 @@ class Terrain:
         return geo[:, 0], geo[:, 1]
 
     def amsl(self, points: np.ndarray) -> np.ndarray:
-        """Height AMSL (m) of local ENU ``points`` (n, 3)."""
-        from .geodesy import local2geodetic
-
-        return local2geodetic(np.asarray(points, float).reshape(-1, 3), self.origin)[:, 2]
+        """Height AMSL (m) of local ``points`` (n, 3): z + origin.alt
+        (:mod:`uavplan.world.geodesy`: z is the height above the origin's level)."""
+        return np.asarray(points, float).reshape(-1, 3)[:, 2] + float(self.origin.alt)
 
     def local_z(self, xy: np.ndarray, amsl: np.ndarray) -> np.ndarray:
         """Local z (m) of the points at plan-view ``xy`` (n, 2) whose height is ``amsl``
-        (n,) m AMSL (two fixed-point steps of :meth:`amsl`: sub-millimetre)."""
+        (n,) m AMSL: amsl - origin.alt, the same at any ``xy``."""
         xy = np.asarray(xy, float).reshape(-1, 2)
-        amsl = np.broadcast_to(np.asarray(amsl, float), (len(xy),))
-        z = amsl - float(self.origin.alt)
-        for _ in range(2):
-            z = z + (amsl - self.amsl(np.column_stack([xy, z])))
-        return z
+        return np.broadcast_to(np.asarray(amsl, float), (len(xy),)) - float(self.origin.alt)
 
     # -- point heights ------------------------------------------------------------
     def ground(self, points: np.ndarray) -> np.ndarray:
