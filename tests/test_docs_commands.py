@@ -115,10 +115,14 @@ def _run(command: str, cwd: Path, replace: dict[str, str] | None = None) -> None
 
 
 def _workdir(tmp_path: Path) -> Path:
-    shutil.copytree(ROOT / "missions", tmp_path / "missions",
+    """A copy of missions/ and tests/flightlogs/ in tmp_path/work, with ../shared beside
+    it (a link to the checkout's), as the examples' relative paths expect."""
+    work = tmp_path / "work"
+    shutil.copytree(ROOT / "missions", work / "missions",
                     ignore=shutil.ignore_patterns(".cache"))
-    shutil.copytree(ROOT / "tests" / "flightlogs", tmp_path / "tests" / "flightlogs")
-    return tmp_path
+    shutil.copytree(ROOT / "tests" / "flightlogs", work / "tests" / "flightlogs")
+    (tmp_path / "shared").symlink_to((ROOT.parent / "shared").resolve())
+    return work
 
 
 def _need_sitl() -> None:

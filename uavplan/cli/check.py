@@ -20,6 +20,7 @@ from .common import (
     load_with_airspace,
     read_mission_with_home,
     report_errors,
+    terrain_option,
 )
 
 
@@ -32,16 +33,20 @@ from .common import (
               f" {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g},"
               f" other {TRACK_MARGINS['generic']:g}].")
 @airspace_options
+@terrain_option
 @report_errors
-def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_restriction):
+def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_restriction,
+                  terrain):
     """Check the straight legs of MISSION (.plan or .waypoints) against SCENARIO.
 
     Every leg from home through the last item is judged with the exact
     3D distance to every NFZ solid (spheres, cylinders, prisms) and against the bounds; a leg must
     clear every NFZ by the scenario's clearance plus the --track-margin, so
-    that the track the autopilot flies around it keeps the clearance. Prints item
+    that the track the autopilot flies around it keeps the clearance. With terrain
+    (the scenario's terrain section, --terrain) every leg is judged against the height
+    band too and the lowest and highest AGL are printed with their legs. Prints item
     count, length and clearance; exits 0 when safe, 4 with the offending legs
-    listed, 2 on a malformed file.
+    listed, 2 on a malformed file or a leg over unknown ground.
 
     \b
     Examples:
@@ -52,9 +57,11 @@ def check_command(mission, scenario, track_margin_m, airspace, at_time, ignore_r
     margin = track_margin(loaded.firmware, track_margin_m)
     zones = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet=False,
                                loader=load_scenario, margin=margin,
-                               around=mission_positions(loaded))
+                               around=mission_positions(loaded), terrain=terrain)
     report = assess(loaded, with_track_margin(zones, margin))
     click.echo(summary(mission, len(loaded.items), report, margin))
+    if report.terrain is not None:
+        click.echo(terrain_summary(report, zones.terrain))
     for note in [*report.notes, *fence_notes(loaded, report, zones, margin)]:
         click.echo(f"note: {note}")
     problems = report.problems()
@@ -109,3 +116,17 @@ def summary(path: Path, item_count: int, report: SafetyReport, margin: float = 0
         clearance += f" ({report.required - margin:g} m clearance + {margin:g} m track margin)"
     return (f"{path}: {item_count} items, {len(route.points) - 1} legs, {route.length:.2f} m;"
             f" {clearance}")
+
+
+def terrain_summary(report: SafetyReport, setting) -> str:
+    """The lowest and highest height above ground (m) over the judged legs, with the legs."""
+    legs, route = report.terrain.legs, report.route
+    judged = ~report.terrain.exempt
+    if not judged.any():
+        return f"terrain: no leg judged (only the climb and the descent); {setting.band_note()}"
+    low = int(np.nanargmin(np.where(judged, legs.min_agl, np.nan)))
+    high = int(np.nanargmax(np.where(judged, legs.max_agl, np.nan)))
+    return (f"terrain: min AGL {legs.min_agl[low]:.2f} m (leg {route.leg_name(low)}),"
+            f" max AGL {legs.max_agl[high]:.2f} m (leg {route.leg_name(high)});"
+            f" band {setting.band_note()} (legs judged against the highest and lowest DEM"
+            " post of every cell their footprint touches)")

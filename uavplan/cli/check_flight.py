@@ -15,7 +15,13 @@ from ..flight.logs import SOURCES, read_flights
 from ..mission.safety import flown_route
 from ..mission.tracking import TRACK_MARGINS
 from ..world.scenario import load_scenario
-from .common import airspace_options, load_with_airspace, read_mission_with_home, report_errors
+from .common import (
+    airspace_options,
+    load_with_airspace,
+    read_mission_with_home,
+    report_errors,
+    terrain_option,
+)
 
 
 @click.command("check-flight")
@@ -29,9 +35,10 @@ from .common import airspace_options, load_with_airspace, read_mission_with_home
                    " the home altitude (the mission's home, else the scenario's origin.alt).")
 @click.option("-q", "--quiet", is_flag=True, help="No report: only the exit code and errors.")
 @airspace_options
+@terrain_option
 @report_errors
 def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace, at_time,
-                         ignore_restriction):
+                         ignore_restriction, terrain):
     """Check the track flown in LOG (.tlog, .bin or .ulg) against SCENARIO.
 
     LOG is a MAVLink telemetry log, an ArduPilot DataFlash log or a PX4 ULog,
@@ -51,11 +58,16 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     after the scenario's own), filtered by --at and --ignore-restriction as
     plan and check filter them.
 
+    With terrain (the scenario's terrain section, --terrain) the judged track's
+    height above the ground is reported too (lowest and highest, when, where;
+    the climb and the landing descent left out); below min_agl or above max_agl
+    is unsafe.
+
     \b
     Exit codes: 0 the flight kept every clearance and stayed in the bounds,
     4 it entered an NFZ, came closer than the scenario's clearance, left the
-    bounds or the log ends in the air (the worst of the log's flights), 2
-    unreadable log, no usable position, bad scenario or mission file.
+    bounds, the height band or the log ends in the air (the worst of the log's flights),
+    2 unreadable log, no usable position, bad scenario or mission file.
 
     \b
     Examples (the logs are the test suite's; nfz.tlog flies through five NFZ,
@@ -71,7 +83,8 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
     judged = np.concatenate([np.column_stack([t.lat, t.lon]) for t in flights]) if flights \
         else None
     loaded_scenario = load_with_airspace(scenario, airspace, at_time, ignore_restriction,
-                                         quiet, loader=load_scenario, around=judged)
+                                         quiet, loader=load_scenario, around=judged,
+                                         terrain=terrain)
     route = None
     home_alt = None
     notes: list[str] = []
@@ -83,9 +96,16 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
         if planned.return_seq is not None:
             notes.append(f"{mission_file}: the route ends at seq {planned.return_seq}"
                          " (return to launch): the flight home after it is not on the route")
+    if home_alt is None and loaded_scenario.terrain is not None:
+        home_alt = loaded_scenario.terrain.start_ground  # home on the DEM ground
     problems: list[str] = []
     for track in flights:
         report = check_track(track, loaded_scenario, altitude, home_alt, route)
+        agl = None
+        if loaded_scenario.terrain is not None:
+            from ..flight.terrain_check import track_agl
+
+            agl = track_agl(report, loaded_scenario)
         mine = list(notes)
         if mission_file is not None and report.deviation is not None:
             margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
@@ -95,11 +115,13 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
                     f" legs, more than the {margin:g} m track margin uavplan plans"
                     f" {mission.firmware} missions with: plan this vehicle's missions with a"
                     " larger --track-margin")
-        found = report.problems()
+        found = report.problems() + (agl.problems if agl is not None else [])
         if len(flights) > 1:
             found = [f"flight {track.flight}: {line}" for line in found]
         if not quiet:
             for line in render(report, mission_file):
+                click.echo(line)
+            for line in agl.lines() if agl is not None else []:
                 click.echo(line)
             for note in mine:
                 click.echo(f"note: {note}")

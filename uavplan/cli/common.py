@@ -84,14 +84,23 @@ def airspace_options(command):
         help="ED-269 or GeoJSON zone file to add to the scenario's zones (repeatable).")(command)
 
 
+def terrain_option(command):
+    """``--terrain FILE`` (repeatable): elevation files added to the scenario's."""
+    return click.option(
+        "--terrain", "terrain", multiple=True, type=click.Path(path_type=Path), metavar="FILE",
+        help="Elevation file (.hgt, .hgt.zip, GeoTIFF, ArduPilot .DAT) to add to the"
+        " scenario's terrain files (repeatable; the scenario's terrain section gives"
+        " min_agl).")(command)
+
+
 def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, quiet: bool,
                        loader: Callable[..., Any] | None = None, margin: float = 0.0,
-                       around: Any = None):
-    """The scenario with its and ``--airspace``'s zone files (read by ``loader``, default
-    :func:`uavplan.world.scenario.load_scenario`); prints their summary. A file zone is kept
-    when it can come within the clearance + ``margin`` (m, the track margin the judged
-    legs keep) of the bounds or of ``around`` ((n, 2) latitude, longitude degrees: the
-    positions judged)."""
+                       around: Any = None, terrain=()):
+    """The scenario with its and ``--airspace``'s zone files and ``--terrain``'s elevation
+    files (read by ``loader``, default :func:`uavplan.world.scenario.load_scenario`);
+    prints their summary. A file zone is kept when it can come within the clearance +
+    ``margin`` (m, the track margin the judged legs keep) of the bounds or of ``around``
+    ((n, 2) latitude, longitude degrees: the positions judged)."""
     if loader is None:
         from ..world.scenario import load_scenario as loader
 
@@ -101,7 +110,7 @@ def load_with_airspace(scenario: Path, airspace, at_time, ignore_restriction, qu
 
         at = parse_time(at_time)
     loaded = loader(scenario, airspace=tuple(airspace), at=at, ignore=tuple(ignore_restriction),
-                    margin=margin, around=around)
+                    margin=margin, around=around, terrain=tuple(terrain))
     if loaded.airspace_note and not quiet:
         click.echo(loaded.airspace_note, err=True)
     return loaded

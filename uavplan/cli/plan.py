@@ -12,7 +12,7 @@ from ..core.errors import InputError, NoFeasiblePathError
 from ..core.fileio import check_writable, write_atomic
 from ..core.jsonfields import json_text
 from ..link.url import parse_url
-from ..mission.settings import END_ACTIONS, FIRMWARES, ExportSettings
+from ..mission.settings import ALTITUDE_FRAMES, END_ACTIONS, FIRMWARES, ExportSettings
 from ..mission.tracking import MAX_TRACK_MARGIN, TRACK_MARGINS, track_margin, with_track_margin
 from ..planning.flyable import ROUNDING_MARGIN
 from ..world.scenario import (
@@ -22,7 +22,14 @@ from ..world.scenario import (
     PLANNER_LIMITS,
     PLANNER_MINIMA,
 )
-from .common import FiniteRange, airspace_options, load_with_airspace, progress_bar, report_errors
+from .common import (
+    FiniteRange,
+    airspace_options,
+    load_with_airspace,
+    progress_bar,
+    report_errors,
+    terrain_option,
+)
 
 MAX_SPEED = 100.0  # m/s, --speed (360 km/h)
 MAX_ACCEPTANCE_RADIUS = 1000.0  # m
@@ -36,7 +43,7 @@ def _positive(high: float) -> FiniteRange:
 def _setting(name: str) -> click.IntRange:
     return click.IntRange(PLANNER_MINIMA[name], PLANNER_LIMITS[name])
 _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items", "firmware",
-                    "track_margin")
+                    "track_margin", "altitude_frame")
 
 
 @click.command("plan")
@@ -76,16 +83,23 @@ _MISSION_OPTIONS = ("end", "speed", "acceptance_radius", "tolerance", "max_items
               help="How far, m, the flown track may stray from the straight legs; legs keep"
               " the clearance plus this"
               f" [ardupilot {TRACK_MARGINS['ardupilot']:g}, px4 {TRACK_MARGINS['px4']:g}].")
+@click.option("--altitude-frame", type=click.Choice(ALTITUDE_FRAMES), default="relative",
+              show_default=True,
+              help="Waypoint altitudes: relative to home (home on the DEM ground with"
+              " terrain), amsl (MAV_FRAME_GLOBAL) or terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT,"
+              " above the DEM ground; ArduPilot only).")
 @click.option("--plot", type=click.Path(path_type=Path),
               help="Also draw the plan (top view, altitude profile) to a .png file.")
 @click.option("--upload", "upload_url", metavar="URL",
               help="Then upload the mission to a vehicle and verify it (see uavplan upload).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @airspace_options
+@terrain_option
 @report_errors
 def plan_command(scenario, algorithm, particles, iterations, seed, handles, samples, output,
                  end, speed, acceptance_radius, tolerance, max_items, geofence, firmware,
-                 track_margin_m, plot, quiet, upload_url, airspace, at_time, ignore_restriction):
+                 track_margin_m, altitude_frame, plot, quiet, upload_url, airspace, at_time,
+                 ignore_restriction, terrain):
     """Plan an obstacle-free path through SCENARIO (a JSON scenario file).
 
     A mission output (.plan, .waypoints, .geojson) holds takeoff, straight legs
@@ -130,7 +144,7 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
     if suffix not in (None, ".json"):
         margin = track_margin(firmware, track_margin_m)
     loaded = load_with_airspace(scenario, airspace, at_time, ignore_restriction, quiet,
-                                margin=margin)
+                                margin=margin, terrain=terrain)
     if margin:
         loaded = with_track_margin(loaded, margin)
     # fail on an unwritable output or a missing extra before spending time planning
@@ -167,14 +181,14 @@ def plan_command(scenario, algorithm, particles, iterations, seed, handles, samp
         raise NoFeasiblePathError(
             f"{scenario}: no feasible path found by {result.algorithm} (seed {result.seed}):"
             f" best path comes within {result.min_clearance:.2f} m of an NFZ surface,"
-            f" {_feasible_note(result.scenario, margin)};"
+            f" {_feasible_note(result.scenario, margin)}{_band_note(result.scenario)};"
             " try more --particles/--iterations or another --seed"
         )
     exported = None
     if suffix not in (None, ".json"):  # check every flown leg before anything is written
         settings = ExportSettings(end=end, speed=speed, acceptance_radius=acceptance_radius,
                                   tolerance=tolerance, max_items=max_items, firmware=firmware,
-                                  track_margin=margin)
+                                  track_margin=margin, altitude_frame=altitude_frame)
         from ..mission.export import export_mission
 
         store = None
@@ -222,6 +236,13 @@ def _feasible_note(scenario, margin: float) -> str:
     return (f"{scenario.clearance + ROUNDING_MARGIN:.2f} m required"
             f" ({scenario.clearance - margin:g} m clearance{track}"
             f" + {ROUNDING_MARGIN:g} m rounding margin)")
+
+
+def _band_note(scenario) -> str:
+    """ " and every leg 30..120 m above ground" with terrain, else ""."""
+    if scenario.terrain is None:
+        return ""
+    return f" and every leg {scenario.terrain.band_note()}"
 
 
 def _margin_note(scenario, margin: float) -> str:

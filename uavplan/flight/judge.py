@@ -294,7 +294,8 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
         window = airborne_window(height)
         if window is not None:
             windows.append(piece[window])
-    unverified, start_notes = _unverified(track, points, cleaned.pieces, altitude)
+    unverified, start_notes = _unverified(track, points, cleaned.pieces, altitude,
+                                          _ground_rise(scenario, points, cleaned.pieces))
     ground = _ground(points, t, cleaned.keep, windows, judged_scenario)
     notes = [*track.notes, *start_notes]
     report = dict(glitches=glitches, steps=cleaned.steps, ground=ground,
@@ -334,16 +335,29 @@ def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",
                         scenario.clearance, deviation, notes, scenario.zone_names, **report)
 
 
+def _ground_rise(scenario: Scenario, points: np.ndarray, pieces: list[np.ndarray]) -> float:
+    """How much higher (m) the DEM ground is under the log's last sample than under its
+    last piece's first (0 without terrain, or over unknown ground): a flight over
+    terrain may land on higher ground than it took off from."""
+    if scenario.terrain is None:
+        return 0.0
+    last = pieces[-1]
+    ground = scenario.terrain.model.ground(points[[last[0], last[-1]], :2])
+    rise = float(ground[1] - ground[0])
+    return rise if np.isfinite(rise) else 0.0
+
+
 def _unverified(track: Track, points: np.ndarray, pieces: list[np.ndarray],
-                altitude: str) -> tuple[list[tuple[float, str]], list[str]]:
-    """Problems (time, text) of a log that ends in the air, and notes of one that may
-    start there (module docstring)."""
+                altitude: str, rise: float = 0.0) -> tuple[list[tuple[float, str]], list[str]]:
+    """Problems (time, text) of a log that ends in the air (``rise``: m the ground under
+    its end is above the take-off ground), and notes of one that may start there (module
+    docstring)."""
     found, notes = [], []
     last = pieces[-1]
     if altitude == "amsl":
-        end = float(points[last[-1], 2] - points[last[0], 2])
+        end = float(points[last[-1], 2] - points[last[0], 2]) - rise
     else:
-        end = float(track.relative_alt[last[-1]])
+        end = float(track.relative_alt[last[-1]]) - rise
     if end > GROUND_TOLERANCE:
         time = float(track.time[last[-1]])
         found.append((time, f"the log ends {end:.1f} m above the take-off ground at t={time:.1f}"

@@ -4,13 +4,17 @@ Conventions:
 
 * **Home** is the start's ground point, local ``(start.x, start.y, 0)``
   (:func:`uavplan.planning.flyable.home_point`): the start's latitude and longitude at the
-  altitude ``origin.alt`` (:mod:`uavplan.world.geodesy`). The takeoff item, at the same
-  latitude and longitude, then sits exactly above home.
+  altitude ``origin.alt`` (:mod:`uavplan.world.geodesy`); with terrain, on the DEM
+  ground under the start. The takeoff item, at the same latitude and longitude, then
+  sits exactly above home.
 * **Altitudes** are ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``: metres above home, so
   an item's ``z`` is its geodetic altitude minus ``Home.alt``, which is local z (to
   the centimetre ``Home.alt`` is rounded to) at any distance from the origin. The
   vehicle measures relative altitude from where it arms: arm at the planned home, or
-  every altitude shifts by the difference.
+  every altitude shifts by the difference. ``--altitude-frame amsl`` writes the
+  waypoints in ``MAV_FRAME_GLOBAL_INT`` (AMSL), ``terrain`` in
+  ``MAV_FRAME_GLOBAL_TERRAIN_ALT_INT`` (above the DEM ground under each). In every
+  frame an altitude of 0.00 is written 0.01 (ArduPilot reads 0 as "keep altitude").
 * The vehicle **takes off** straight up at home to the start's altitude, then flies
   straight legs start -> waypoint 1 -> ... -> goal, then the end action.
 * Coordinates are rounded to 1e-7 degree (int32 ``x``/``y``) and altitudes to
@@ -36,7 +40,9 @@ from .item import (
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL_INT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
     MAV_FRAME_MISSION,
     MissionItem,
     deg_to_e7,
@@ -44,7 +50,7 @@ from .item import (
 from .model import Home, Mission
 from .reduce import reduce_path
 from .safety import MIN_TAKEOFF
-from .settings import END_ACTIONS, FIRMWARES, ExportSettings
+from .settings import ALTITUDE_FRAMES, END_ACTIONS, FIRMWARES, ExportSettings
 
 QUANTISATION_MARGIN = ROUNDING_MARGIN  # m, 0.02: the planner's feasibility uses the same
 _TAKEOFF_RULES = {"ardupilot": "ArduCopter takes off to at least 1 m",
@@ -61,13 +67,24 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     itself cannot be flown as straight legs.
     """
     _check_settings(settings)
-    if scenario.start[2] <= 0.0:
+    _check_frame(settings, scenario)
+    if scenario.terrain is not None and scenario.terrain.start_agl <= 0.0:
+        raise InputError(
+            f"{scenario.source}: start: {scenario.terrain.start_agl:g} m above the ground is on"
+            " the ground; a mission needs a takeoff height above home (z > 0)"
+        )
+    if scenario.terrain is None and scenario.start[2] <= 0.0:
         raise InputError(
             f"{scenario.source}: start: z = {scenario.start[2]:g} m is on the ground;"
             " a mission needs a takeoff altitude above home (z > 0)"
         )
     least = MIN_TAKEOFF[settings.firmware]
-    if scenario.start[2] < least:
+    if scenario.terrain is not None and scenario.terrain.start_agl < least:
+        raise InputError(
+            f"{scenario.source}: start: {scenario.terrain.start_agl:g} m above the ground, but"
+            f" {_TAKEOFF_RULES[settings.firmware]}: raise the start to >= {least:g} m above it"
+        )
+    if scenario.terrain is None and scenario.start[2] < least:
         raise InputError(
             f"{scenario.source}: start: z = {scenario.start[2]:g} m, but"
             f" {_TAKEOFF_RULES[settings.firmware]}: raise the start to z >= {least:g} m"
@@ -85,9 +102,11 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
     if settings.speed is not None:
         commands.append(_do(MAV_CMD_DO_CHANGE_SPEED, _SPEED_TYPE_GROUND, settings.speed,
                             _THROTTLE_UNCHANGED))
+    frame, heights = _waypoint_heights(geo[1:], home.alt, scenario, settings.altitude_frame)
     commands += [
-        _nav(MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param2=settings.acceptance_radius, param4=yaw)
-        for lat, lon, alt in relative[1:]
+        _nav(MAV_CMD_NAV_WAYPOINT, lat, lon, alt, param2=settings.acceptance_radius, param4=yaw,
+             frame=frame)
+        for (lat, lon, _), alt in zip(relative[1:], heights[1:], strict=True)
     ]
     goal_lat, goal_lon, goal_alt = relative[-1]
     if settings.end == "rtl":
@@ -111,15 +130,47 @@ def build_mission(path: np.ndarray, scenario: Scenario, settings: ExportSettings
 
 
 def _unambiguous(alt: float) -> float:
-    """``alt`` (m above home, whole cm), 0.00 lifted to 0.01: to ArduPilot a waypoint at
-    altitude 0 means "keep the current altitude" (``ModeAuto::loc_from_cmd``)."""
+    """``alt`` (m in the item's frame, whole cm), 0.00 lifted to 0.01: to ArduPilot a
+    waypoint at altitude 0 means "keep the current altitude" (``ModeAuto::loc_from_cmd``,
+    in any frame: above home, AMSL or above terrain)."""
     return 0.01 if alt == 0.0 else alt
 
 
-def _nav(command: int, lat: float, lon: float, alt: float, **params: float) -> dict:
-    """Fields of a positional item in ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``."""
-    return dict(frame=MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=command,
-                x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt, **params)
+def _nav(command: int, lat: float, lon: float, alt: float,
+         frame: int = MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, **params: float) -> dict:
+    """Fields of a positional item (default ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT``)."""
+    return dict(frame=frame, command=command, x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt,
+                **params)
+
+
+def _waypoint_heights(geo: np.ndarray, home_alt: float, scenario: Scenario, frame: str):
+    """The waypoints' frame and altitudes (m, to 1 cm): above home, AMSL, or above the DEM
+    ground right under each (bilinear, the ground the vehicle's terrain data gives)."""
+    if frame == "amsl":
+        return MAV_FRAME_GLOBAL_INT, [_unambiguous(round(float(h), 2)) for h in geo[:, 2]]
+    if frame == "terrain":
+        model = scenario.terrain.model
+        lat = np.array([deg_to_e7(v) / 1e7 for v in geo[:, 0]])
+        lon = np.array([deg_to_e7(v) / 1e7 for v in geo[:, 1]])
+        ground = model.ground_at(lat, lon)
+        return MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, [_unambiguous(round(float(h), 2))
+                                                  for h in geo[:, 2] - ground]
+    return MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, [_unambiguous(round(float(h) - home_alt, 2))
+                                               for h in geo[:, 2]]
+
+
+def _check_frame(settings: ExportSettings, scenario: Scenario) -> None:
+    if settings.altitude_frame not in ALTITUDE_FRAMES:
+        raise InputError(f"unknown altitude frame {settings.altitude_frame!r} (choose"
+                         f" {', '.join(ALTITUDE_FRAMES)})")
+    if settings.altitude_frame != "terrain":
+        return
+    if settings.firmware == "px4":
+        raise InputError("--altitude-frame terrain: PX4 does not fly missions in"
+                         " MAV_FRAME_GLOBAL_TERRAIN_ALT; use relative or amsl")
+    if scenario.terrain is None:
+        raise InputError("--altitude-frame terrain needs terrain: a \"terrain\" section in"
+                         " the scenario")
 
 
 def _do(command: int, param1: float = 0.0, param2: float = 0.0, param3: float = 0.0) -> dict:

@@ -6,15 +6,17 @@ item's position, so one more than ``TAKEOFF_OFFSET`` m away cannot be verified),
 never below where it is and, from the ground, at least the firmware's smallest
 takeoff height (:data:`MIN_TAKEOFF`); ``WAYPOINT`` and ``LOITER_*`` fly straight to
 their position; ``LAND`` flies level to its position, then descends vertically to
-the ground whatever its altitude (:func:`ground_altitude`); a position of 0, 0 means
+the ground whatever its altitude (:func:`ground_altitude`; with terrain the DEM ground
+under it); a position of 0, 0 means
 "here". To ArduPilot an altitude of 0 (``z`` below 1 cm: it stores centimetres,
 truncated) means "keep the current altitude" (``ModeAuto::loc_from_cmd``), to PX4 it
 is 0 m (``MissionBlock::get_absolute_altitude_for_item``); a file of neither
 firmware with such an item cannot be verified. ``RETURN_TO_LAUNCH`` ends the route:
 the autopilot flies it at its own return altitude, which no mission file records,
 so it is reported as not checked.
-Anything that does not fly a straight leg (splines, loiter circles, terrain
-frames) cannot be verified and counts as unsafe, and so does every command not on
+Terrain-frame altitudes are placed above the scenario's DEM (without terrain they cannot
+be verified). Anything that does not fly a straight leg (splines, loiter circles)
+cannot be verified and counts as unsafe, and so does every command not on
 the explicit allow-list :data:`HARMLESS_COMMANDS` of commands that change neither
 where the vehicle flies nor what its altitudes mean (``DO_SET_HOME``, ``DO_JUMP``,
 ``DO_CHANGE_ALTITUDE``, ``DO_REPOSITION``, ``DO_LAND_START``, unknown numbers ...).
@@ -29,6 +31,7 @@ above the mission's planned home altitude.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
@@ -99,6 +102,7 @@ _STRAIGHT = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_
 _CIRCLING = (MAV_CMD_NAV_LOITER_TURNS, MAV_CMD_NAV_LOITER_TIME)  # straight when radius 0
 _RELATIVE = (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 _ABSOLUTE = (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT)
+_TERRAIN = (mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,6 +145,7 @@ class SafetyReport:
     required: float  # the scenario's clearance, m
     notes: list[str] = field(default_factory=list)  # flown but not checked (the RTL return)
     zone_names: tuple[str | None, ...] = ()  # the scenario's, for messages (zone_label)
+    terrain: Any = None  # the legs against the height band (terrain_scene.LegBand), or None
 
     def zone_label(self, i: int) -> str:
         """``nfz[i]``, or ``nfz[i] "name"`` for a named zone."""
@@ -195,12 +200,22 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
         if not (straight or cmd in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_LAND)):
             unverified.append(f"{label}: {_command_name(cmd)} does not fly a straight leg")
             continue
-        if item.frame not in _RELATIVE + _ABSOLUTE:
+        if item.frame in _TERRAIN and scenario.terrain is None:
+            unverified.append(f"{label}: frame {item.frame} holds a height above the terrain;"
+                              " judge it with the scenario's terrain (--terrain)")
+            continue
+        if item.frame not in _RELATIVE + _ABSOLUTE + _TERRAIN:
             unverified.append(f"{label}: frame {item.frame} is not a global altitude frame")
             continue
         here_lat, here_lon, here_alt = coords[-1]
         lat, lon = (here_lat, here_lon) if item.x == 0 and item.y == 0 else (item.lat, item.lon)
         alt = item.z + home.alt if item.frame in _RELATIVE else item.z
+        if item.frame in _TERRAIN:  # above the ground there, as the DEM gives it
+            dem = float(scenario.terrain.model.ground_at([lat], [lon])[0])
+            if not np.isfinite(dem):
+                raise InputError(f"{label}: {lat:.6f} N {lon:.6f} E is over unknown ground:"
+                                 " its terrain-frame altitude cannot be placed")
+            alt = item.z + dem
         if cmd == MAV_CMD_NAV_TAKEOFF:
             least = MIN_TAKEOFF.get(mission.firmware, max(MIN_TAKEOFF.values()))
             if on_ground and mission.firmware not in MIN_TAKEOFF and alt < here_alt + least:
@@ -214,7 +229,8 @@ def flown_route(mission: Mission, scenario: Scenario) -> FlownRoute:
             on_ground = False
         elif cmd == MAV_CMD_NAV_LAND:
             go(lat, lon, here_alt, f"{label} (approach)", True)
-            go(lat, lon, min(here_alt, ground), label, False)
+            go(lat, lon, min(here_alt, _landing_ground(scenario, lat, lon, ground)), label,
+               False)
             on_ground = True
         else:
             if _keeps_altitude(item.z):
@@ -256,6 +272,16 @@ def ground_altitude(mission: Mission, scenario: Scenario) -> float:
     return min(home, scenario.origin.alt)
 
 
+def _landing_ground(scenario: Scenario, lat: float, lon: float, flat: float) -> float:
+    """Where a ``LAND`` at ``lat``, ``lon`` ends, m AMSL: with terrain the DEM ground
+    there (bilinear, as the landing column of :mod:`uavplan.planning.flyable`), else (or
+    over unknown ground) ``flat`` (:func:`ground_altitude`)."""
+    if scenario.terrain is None:
+        return flat
+    dem = float(scenario.terrain.model.ground_at([lat], [lon])[0])
+    return dem if np.isfinite(dem) else flat
+
+
 def _keeps_altitude(z: float) -> bool:
     """Whether ArduPilot reads altitude ``z`` (m) as 0: it stores ``int32(z * 100)`` cm."""
     return int(np.float32(z) * np.float32(100.0)) == 0
@@ -291,9 +317,42 @@ def assess(mission: Mission, scenario: Scenario) -> SafetyReport:
                             f" {_fmt(scenario.bounds_min)}..{_fmt(scenario.bounds_max)}",
                 ))
                 break
+    band = None
+    if scenario.terrain is not None and n_legs:
+        band = _terrain_verdict(route, scenario, violations)
     notes = [] if route.return_seq is None else [_return_note(route, scenario)]
     return SafetyReport(route, clearance, nearest, violations, scenario.clearance, notes,
-                        scenario.zone_names)
+                        scenario.zone_names, band)
+
+
+def _terrain_verdict(route: FlownRoute, scenario: Scenario, violations: list) -> Any:
+    """Every airborne leg against the scenario's height band (footprints widened by the
+    clearance); a violation per leg outside it. Unknown ground under a leg is bad input
+    (exit 2), naming where."""
+    setting = scenario.terrain
+    a, b = route.points[:-1], route.points[1:]
+    spots = route.points[[1, -2], :2]  # where this mission climbs and where it comes down
+    band = setting.judge(a, b, scenario.clearance,
+                         exempt=~route.airborne | setting.exempt(a, b, spots))
+    for k in np.flatnonzero(band.unknown):
+        where = band.legs.unknown[k]
+        lat, lon = setting.model.latlon(where[None])
+        raise InputError(
+            f"leg {route.leg_name(k)}: over unknown ground at ({where[0]:.0f}, {where[1]:.0f})"
+            f" m, {lat[0]:.5f} N {lon[0]:.5f} E: no elevation file covers it, or a void")
+    for k in np.flatnonzero(band.low):
+        at = band.legs.low_at[k]
+        violations.append(LegViolation(
+            leg=route.leg_name(k), nfz=None, clearance=float("nan"),
+            message=f"leg {route.leg_name(k)}: {band.legs.min_agl[k]:.2f} m above the highest"
+                    f" ground near {_fmt(at[:2])}, below min_agl {setting.min_agl:g} m"))
+    for k in np.flatnonzero(band.high):
+        at = band.legs.high_at[k]
+        violations.append(LegViolation(
+            leg=route.leg_name(k), nfz=None, clearance=float("nan"),
+            message=f"leg {route.leg_name(k)}: {band.legs.max_agl[k]:.2f} m above the lowest"
+                    f" ground near {_fmt(at[:2])}, above max_agl {setting.max_agl:g} m"))
+    return band
 
 
 def ensure_safe(mission: Mission, scenario: Scenario) -> SafetyReport:

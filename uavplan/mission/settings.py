@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 END_ACTIONS = ("rtl", "land", "loiter", "none")
 FIRMWARES = ("ardupilot", "px4")
+ALTITUDE_FRAMES = ("relative", "amsl", "terrain")  # --altitude-frame
 
 
 @dataclass(frozen=True)
@@ -21,3 +22,6 @@ class ExportSettings:
     max_items: int = 700  # mission items (home excluded); ~724 fit a 16 KB ArduPilot board
     firmware: str = "ardupilot"  # one of FIRMWARES
     track_margin: float | None = None  # m the track strays from the legs; None: firmware's
+    # waypoint altitudes: relative to home (MAV_FRAME_GLOBAL_RELATIVE_ALT), amsl
+    # (MAV_FRAME_GLOBAL) or terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT: above the DEM ground)
+    altitude_frame: str = "relative"

@@ -68,6 +68,10 @@ def plan_auto(scenario, progress=None):
     """Plan ``scenario`` (planner settings already applied, climb and landing checked) with
     the default pipeline; a :class:`~uavplan.planning.result.PlanResult`, ``algorithm``
     ``"auto"``."""
+    if scenario.terrain is not None:
+        from .terrain_route import plan_terrain
+
+        return plan_terrain(scenario, progress, (MAX_DISCS, MAX_MISSES, ROUTE_INFLATE))
     from .columns import Columns
 
     began = time.perf_counter()

@@ -12,7 +12,9 @@ exporter decide feasibility on the same geometry.
   (start.x, start.y, 0): on the ground z = 0 (altitude ``origin.alt``) under the
   start. The takeoff item, at the start's latitude and longitude, climbs exactly the
   column judged here. The landing descends at the goal to the height of home
-  (relative altitude 0, z = 0).
+  (relative altitude 0, z = 0). With terrain both are on the DEM ground instead: home
+  at (start.x, start.y) on the ground under the start, the descent down to the ground
+  under the goal.
 
 :func:`check_columns` refuses, before any planning, a scenario whose climb or landing
 descent passes too close to a zone: no path could make its mission safe.
@@ -34,8 +36,17 @@ class BlockedColumnError(InputError):
 
 
 def home_point(scenario: Scenario) -> np.ndarray:
-    """Home in local metres: the ground z = 0 under the start, (start.x, start.y, 0)."""
-    return np.array([scenario.start[0], scenario.start[1], 0.0])
+    """Home in local metres: the ground under the start, (start.x, start.y, 0); with
+    terrain, the DEM ground under the start, (start.x, start.y, start_ground - origin.alt)."""
+    return np.array([scenario.start[0], scenario.start[1], _ground_z(scenario, "start")])
+
+
+def _ground_z(scenario: Scenario, end: str) -> float:
+    """Local z (m) of the ground under the start or goal: 0, or the DEM's with terrain."""
+    if scenario.terrain is None:
+        return 0.0
+    ground = scenario.terrain.start_ground if end == "start" else scenario.terrain.goal_ground
+    return float(ground) - scenario.origin.alt
 
 
 def climb_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -44,9 +55,10 @@ def climb_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 
 def landing_column(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The landing descent (top, bottom), local m: the goal straight down to z = 0."""
+    """The landing descent (top, bottom), local m: the goal straight down to z = 0 (with
+    terrain: to the DEM ground under the goal)."""
     goal = scenario.goal.astype(float)
-    return goal, np.array([goal[0], goal[1], 0.0])
+    return goal, np.array([goal[0], goal[1], _ground_z(scenario, "goal")])
 
 
 def check_columns(scenario: Scenario, climb: bool = True, landing: bool = True) -> None:

@@ -108,6 +108,9 @@ class Scenario:
     airspace_note: str = ""  # how many zones the zone files gave, and how many were kept
     # zone i's name (None: unnamed), in the order of ``zones``; () when none is named
     zone_names: tuple[str | None, ...] = ()
+    # the ground and the band above it to keep (uavplan.world.terrain_scene.TerrainSetting);
+    # None: flat ground at z = 0
+    terrain: Any = None
 
     def __post_init__(self) -> None:
         if self.zones is None:
@@ -135,7 +138,7 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """The scenario as the JSON-ready dict :func:`parse_scenario` accepts."""
-        return {
+        out = {
             "name": self.name,
             "origin": {"lat": self.origin.lat, "lon": self.origin.lon, "alt": self.origin.alt},
             "bounds": {"min": self.bounds_min.tolist(), "max": self.bounds_max.tolist()},
@@ -151,6 +154,11 @@ class Scenario:
                 if getattr(self.planner, f.name) is not None
             },
         }
+        if self.terrain is not None:  # start and goal z are heights above the ground again
+            out["start"] = [*self.start[:2].tolist(), self.terrain.start_agl]
+            out["goal"] = [*self.goal[:2].tolist(), self.terrain.goal_agl]
+            out["terrain"] = self.terrain.to_dict()
+        return out
 
     def with_planner(self, **changes: Any) -> Scenario:
         """A copy whose planner settings have ``changes`` (``None`` values ignored)."""
@@ -160,13 +168,14 @@ class Scenario:
         return replace(self, planner=settings)
 
 
-_KEYS = {"name", "origin", "bounds", "start", "goal", "nfz", "clearance", "planner", "airspace"}
+_KEYS = {"name", "origin", "bounds", "start", "goal", "nfz", "clearance", "planner", "airspace",
+         "terrain"}
 _REQUIRED = ("origin", "bounds", "start", "goal")
 
 
 def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
                   ignore: tuple[str, ...] = (), margin: float = 0.0,
-                  around: np.ndarray | None = None) -> Scenario:
+                  around: np.ndarray | None = None, terrain: tuple = ()) -> Scenario:
     """Read and validate a scenario JSON file.
 
     ``airspace`` adds zone files (ED-269, ED-318 or GeoJSON, :mod:`uavplan.world.zonefiles`) to
@@ -176,7 +185,9 @@ def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
     judged legs must also keep) + 1 m of the bounds (down to the ground), or, given
     ``around`` ((n, 2) latitude, longitude degrees: a mission's or a track's positions,
     judged wherever they are), of the box holding the bounds and those positions, at
-    any height.
+    any height. ``terrain`` adds elevation files to the ``terrain`` section's
+    (:mod:`uavplan.world.terrain_scene`); with terrain, zones' AGL limits are lifted onto
+    the DEM before that test.
     """
     path = Path(path)
     text = read_input(path, "scenario", ScenarioError)
@@ -184,12 +195,12 @@ def load_scenario(path: str | Path, airspace: tuple = (), at: Any = None,
         raise ScenarioError(f"{path}: file is empty, expected a JSON scenario")
     return parse_scenario(_Validator(str(path)).decode(text), source=str(path),
                           airspace=airspace, at=at, ignore=ignore, margin=margin,
-                          around=around)
+                          around=around, terrain=terrain)
 
 
 def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
                    at: Any = None, ignore: tuple[str, ...] = (), margin: float = 0.0,
-                   around: np.ndarray | None = None) -> Scenario:
+                   around: np.ndarray | None = None, terrain: tuple = ()) -> Scenario:
     """Validate a decoded scenario dict; see the module docstring for the format."""
     v = _Validator(source)
     if not isinstance(data, dict):
@@ -235,18 +246,32 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
         v.fail("airspace", "expected a list of zone file names")
     note = ""
+    model = None
+    if "terrain" in data:
+        from .terrain_scene import read_model
+
+        model = read_model(v, data["terrain"], source, Origin(lat, lon, alt), bmin, bmax,
+                           tuple(terrain))
+    elif terrain:
+        v.fail("terrain", "--terrain needs a \"terrain\" section giving min_agl")
     if files or airspace:
         base = Path(source).parent
         paths = [base / f for f in files] + [Path(f) for f in airspace]
         nfz, note = _with_airspace(nfz, paths, Origin(lat, lon, alt), bmin, bmax,
-                                   clearance + margin, at, tuple(ignore), around)
+                                   clearance + margin, at, tuple(ignore), around, model)
     zones = parse_zones(v, nfz, "nfz")
     names = zone_names(v, nfz, "nfz")
     centers, radii = zones.bounding_spheres(float(bmin[2]), float(bmax[2]))
 
-    points = {}
+    points = {key: v.vec3(data[key], key) for key in ("start", "goal")}
+    ground = None
+    if model is not None:
+        from .terrain_scene import parse_terrain
+
+        ground, points["start"], points["goal"] = parse_terrain(
+            v, data["terrain"], model, bmin, bmax, points["start"], points["goal"])
     for key in ("start", "goal"):
-        p = v.vec3(data[key], key)
+        p = points[key]
         if np.any(p < bmin) or np.any(p > bmax):
             v.fail(key, f"{_fmt(p)} is outside the bounds {_fmt(bmin)}..{_fmt(bmax)}")
         if zones.count:
@@ -283,14 +308,16 @@ def parse_scenario(data: Any, source: str = "<scenario>", airspace: tuple = (),
         zones=zones,
         airspace_note=note,
         zone_names=names,
+        terrain=ground,
     )
 
 
 def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, clearance,
-                   at, ignore, around) -> tuple[list, str]:
+                   at, ignore, around, model=None) -> tuple[list, str]:
     """``nfz`` plus the zone files' zones (with their names) that are active, not ignored
     and can come within ``clearance`` (m; with any track margin) + 1 m of the region
-    (:func:`load_scenario`); and the summary lines (with the files' warnings)."""
+    (:func:`load_scenario`); and the summary lines (with the files' warnings). With a
+    ground ``model`` (terrain) AGL limits are lifted onto it first."""
     from .zonefiles import Region, reaching, read_zone_file, select
 
     low, high = np.array(bmin, float), np.array(bmax, float)
@@ -312,6 +339,11 @@ def _with_airspace(nfz: list, paths: list[Path], origin: Origin, bmin, bmax, cle
     files = [read_zone_file(path, origin, region) for path in paths]
     read = [z for f in files for z in f.zones]
     active = select(read, at, ignore)
+    if model is not None:
+        from .terrain_zones import on_terrain
+
+        for zone in active:
+            zone.entry = on_terrain(zone.entry, zone.agl, model, float(bmin[2]))
     entries = [z.entry if z.name is None else {**z.entry, "name": z.name} for z in active]
     near = reaching(entries, low, high, reach)
     kept = [e for e, ok in zip(entries, near, strict=True) if ok]

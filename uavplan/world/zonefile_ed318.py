@@ -85,16 +85,16 @@ def text(value: Any) -> Any:
 def _volumes(reader: Any, geometry: Any, gat: str) -> list:
     geometry = reader.obj(geometry, gat, allowed=GEOMETRY_FIELDS)
     kind_ = geometry.get("type")
-    floor, ceiling = _layer(reader, reader.key(geometry, "layer", gat), f"{gat}.layer")
+    limits = _layer(reader, reader.key(geometry, "layer", gat), f"{gat}.layer")
     if kind_ != "Point" and "extent" in geometry:
         reader.fail(f"{gat}.extent", "an extent belongs to a Point")
     coordinates = reader.key(geometry, "coordinates", gat)
     if kind_ == "Polygon":
-        return [(("polygon", coordinates, f"{gat}.coordinates"), floor, ceiling)]
+        return [(("polygon", coordinates, f"{gat}.coordinates"), limits)]
     if kind_ == "MultiPolygon":
         if not isinstance(coordinates, list) or not coordinates:
             reader.fail(f"{gat}.coordinates", "expected a list of polygons")
-        return [(("polygon", p, f"{gat}.coordinates[{k}]"), floor, ceiling)
+        return [(("polygon", p, f"{gat}.coordinates[{k}]"), limits)
                 for k, p in enumerate(coordinates)]
     if kind_ == "Point":
         eat = f"{gat}.extent"
@@ -106,12 +106,13 @@ def _volumes(reader: Any, geometry: Any, gat: str) -> list:
             reader.fail(f"{eat}.subType", f"unsupported {reader_shown(extent['subType'])}"
                         " (Circle)")
         radius = reader.numeric(extent["radius"], f"{eat}.radius")
-        return [(("circle", coordinates, radius, gat, "coordinates"), floor, ceiling)]
+        return [(("circle", coordinates, radius, gat, "coordinates"), limits)]
     reader.fail(f"{gat}.type", f"unsupported geometry {reader_shown(kind_)} (Polygon,"
                 " MultiPolygon, Point with an extent, or a GeometryCollection of them)")
 
 
-def _layer(reader: Any, layer: Any, at: str) -> tuple[float, float]:
+def _layer(reader: Any, layer: Any, at: str) -> Any:
+    """The layer's :class:`uavplan.world.zonefiles.Limits`."""
     layer = reader.obj(layer, at, required=LAYER_FIELDS, allowed=("uom",))
     uom = layer.get("uom", "m")
     if not isinstance(uom, str) or uom.upper() not in UNITS:

@@ -26,9 +26,10 @@ def recognised(props: dict) -> bool:
     return any(key in props for key in FIELDS)
 
 
-def limits(reader: Any, props: dict, where: str) -> tuple[float, float]:
-    """The feature's (floor, ceiling) local z, m (missing: ground, unlimited)."""
-    out: list[float | None] = []
+def limits(reader: Any, props: dict, where: str) -> Any:
+    """The feature's :class:`uavplan.world.zonefiles.Limits`: floor and ceiling local z,
+    m (missing: ground, unlimited), GND ones AGL."""
+    out: list[tuple[float, bool] | None] = []
     for key, outward in (("lowerCeiling", -1.0), ("upperCeiling", 1.0)):
         value = props.get(key)
         at = f"{where}: {key}"

@@ -29,8 +29,10 @@ zone's extent or time (:func:`unread_field`), is a :class:`~uavplan.core.errors.
 Positions: [lon, lat] (WGS84 degrees) -> the local plan view about the scenario origin
 (:mod:`uavplan.world.geodesy`). Heights: ``AMSL`` -> z = altitude - origin.alt, which is
 the frame's z at any distance;
-``AGL`` -> z = height above the scenario's flat ground, z = 0 (the scenario has no
-terrain); ``FT`` -> x 0.3048 m. Ellipsoid (``WGS84``) heights are refused: uavplan has
+``AGL`` -> z = height above the scenario's flat ground, z = 0 (without terrain; with it,
+:func:`uavplan.world.terrain_zones.on_terrain` lifts AGL limits onto the DEM: each zone
+remembers which of its limits were AGL, a missing floor being the ground, in ``agl``);
+``FT`` -> x 0.3048 m. Ellipsoid (``WGS84``) heights are refused: uavplan has
 no geoid model to turn them into sea-level altitudes. Polygons become simple prisms by
 :mod:`uavplan.world.zonefile_geometry`: holes cut out, invalid rings repaired only
 outward (a warning), long rings cut into pieces.
@@ -63,7 +65,7 @@ import re
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import shapely
@@ -106,6 +108,15 @@ _EXTENT_OR_TIME = {"limit", "limits", "ceiling", "floor", "alt", "altitude", "he
                    "amsl", "msl", "fl"}
 
 
+class Limits(NamedTuple):
+    """A volume's floor and ceiling (local z, m; AGL ones above z = 0) and which of the
+    two are above ground (AGL)."""
+
+    floor: float
+    ceiling: float
+    agl: tuple[bool, bool]
+
+
 @dataclass
 class AirspaceZone:
     """One zone read from a file, in local ENU metres, as a scenario ``nfz`` entry."""
@@ -116,6 +127,7 @@ class AirspaceZone:
     windows: list[Period] | None  # None: always active
     source: str = field(default="")
     name: str | None = None  # for messages: "CHE-IRC-002 (Crane)"; None: unnamed
+    agl: tuple[bool, bool] = (False, False)  # floor, ceiling given above ground (AGL)
 
     def active(self, at: datetime | None) -> bool:
         """Whether the zone counts at ``at`` (aware; None: always)."""
@@ -257,19 +269,19 @@ class _Reader(FieldReader):
             vat = f"{where}: geometry[{j}]"
             volume = self.obj(volume, vat, allowed=ED269_VOLUME_FIELDS)
             unit = self._unit(volume.get("uomDimensions"), f"{vat}.uomDimensions")
-            floor, ceiling = self._limits(volume, vat, unit)
+            limits = self._limits(volume, vat, unit)
             pat = f"{vat}.horizontalProjection"
             projection = self.obj(self.key(volume, "horizontalProjection", vat), pat)
             kind_ = projection.get("type")
             if kind_ == "Polygon":
                 self.obj(projection, pat, required=("coordinates",), allowed=("type",))
                 shapes.append((("polygon", projection["coordinates"], f"{pat}.coordinates"),
-                               floor, ceiling))
+                               limits))
             elif kind_ == "Circle":
                 self.obj(projection, pat, required=("center", "radius"), allowed=("type",))
                 radius = self.numeric(projection["radius"], f"{pat}.radius") * unit
                 shapes.append((("circle", projection["center"], radius, pat, "center"),
-                               floor, ceiling))
+                               limits))
             else:
                 self.fail(f"{pat}.type", f"unsupported projection {shown(str(kind_))!r}"
                           " (Polygon or Circle)")
@@ -290,10 +302,10 @@ class _Reader(FieldReader):
         restriction = self._restriction(props.get("restriction"), where)
         windows = read_applicability(self, props.get("applicability"), where)
         if zonefile_openaip.recognised(props):
-            floor, ceiling = zonefile_openaip.limits(self, props, where)
+            limits = zonefile_openaip.limits(self, props, where)
         else:
             unit = self._unit(props.get("uomDimensions"), f"{where}: uomDimensions")
-            floor, ceiling = self._limits(props, where, unit)
+            limits = self._limits(props, where, unit)
         gat = f"{where}: geometry"
         geometry = self.obj(self.key(feature, "geometry", where), gat,
                             allowed=GEOJSON_GEOMETRY_FIELDS)
@@ -318,17 +330,17 @@ class _Reader(FieldReader):
         if not _nameable(primary):
             primary = props.get("identifier")
         noun = "polygon" if kind_ == "MultiPolygon" else "volume"
-        return self.zones([(s, floor, ceiling) for s in shapes], ident, primary,
+        return self.zones([(s, limits) for s in shapes], ident, primary,
                           props.get("name"), restriction, windows, noun, where)
 
     # --- zones from shapes --------------------------------------------------------------
 
     def zones(self, shapes: list, ident: str, primary: Any, name: Any, restriction: str | None,
               windows: list[Period] | None, noun: str, where: str) -> list[AirspaceZone]:
-        """The zones of one file zone: each of its shapes ((kind, ...), floor, ceiling)
+        """The zones of one file zone: each of its shapes ((kind, ...), :class:`Limits`)
         as one cylinder or one or more prisms, named."""
         out = []
-        for j, (shape, floor, ceiling) in enumerate(shapes):
+        for j, (shape, (floor, ceiling, agl)) in enumerate(shapes):
             if shape[0] == "circle":
                 _, center, radius, at, key = shape
                 entries = [self._cylinder(center, radius, at, floor, ceiling, key)]
@@ -338,7 +350,7 @@ class _Reader(FieldReader):
                 part = f" part {k + 1} of {len(entries)}" if len(entries) > 1 else ""
                 zone_label_ = zone_name(primary, name, j, len(shapes), noun, part)
                 out.append(AirspaceZone(entry, ident, restriction, windows,
-                                        name=zone_label_))
+                                        name=zone_label_, agl=agl))
         return out
 
     def unread(self, record: dict, read: set, where: str) -> None:
@@ -388,7 +400,7 @@ class _Reader(FieldReader):
             self.fail(where, f"unsupported unit {shown(str(value))!r} (M or FT)")
         return UNITS[value.upper()]
 
-    def _limits(self, record: dict, where: str, unit: float) -> tuple[float, float]:
+    def _limits(self, record: dict, where: str, unit: float) -> Limits:
         out = []
         for key in ("lower", "upper"):
             value = record.get(f"{key}Limit")
@@ -403,8 +415,9 @@ class _Reader(FieldReader):
                                    f"{where}: {key}VerticalReference"))
         return self.span(out[0], out[1], f"{where}: upperLimit")
 
-    def height(self, metres: float, ref: Any, at: str, ref_at: str) -> float:
-        """A limit of ``metres`` above ``ref`` (AGL or AMSL) as local z (m)."""
+    def height(self, metres: float, ref: Any, at: str, ref_at: str) -> tuple[float, bool]:
+        """A limit of ``metres`` above ``ref`` (AGL or AMSL) as local z (m; AGL: above
+        z = 0), and whether it is AGL."""
         if ref == "WGS84":
             self.fail(ref_at, "WGS84 heights are above the ellipsoid, not sea level, and"
                       " uavplan has no geoid model to convert them (the geoid lies tens of"
@@ -414,16 +427,18 @@ class _Reader(FieldReader):
         z = metres - self.origin.alt if ref == "AMSL" else metres
         if abs(z) > MAX_COORDINATE:
             self.fail(at, f"{z:g} m is outside [-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}] m")
-        return z
+        return z, ref == "AGL"
 
-    def span(self, floor: float | None, ceiling: float | None, at: str) -> tuple[float, float]:
-        """(floor, ceiling) local z, m; None is the ground and unlimited."""
-        floor = 0.0 if floor is None else floor
-        ceiling = math.inf if ceiling is None else ceiling
+    def span(self, floor: tuple[float, bool] | None, ceiling: tuple[float, bool] | None,
+             at: str) -> Limits:
+        """The :class:`Limits` of a floor and a ceiling from :meth:`height`; None is the
+        ground (AGL) and unlimited."""
+        floor, floor_agl = (0.0, True) if floor is None else floor
+        ceiling, ceiling_agl = (math.inf, False) if ceiling is None else ceiling
         if not floor < ceiling:
             self.fail(at, f"must be above the lower limit ({ceiling:g} m <= {floor:g} m"
                       " above the origin's ground)")
-        return floor, ceiling
+        return Limits(floor, ceiling, (floor_agl, ceiling_agl))
 
     def _lon_lat(self, value: Any, where: str) -> tuple[float, float]:
         pair = self.numbers(value[:2] if isinstance(value, list) else value, where, 2,
