@@ -1,5 +1,6 @@
-"""The swarm's solid penalty (cylinders, prisms) equals the brute-force definition, and the
-refined cell lists change no pair, no order and no digit."""
+"""The swarm's solid penalty (cylinders, prisms) equals the brute-force definition, the
+refined cell lists change no pair, no order and no digit, and its steering clearance
+differs from the exact one only inside non-convex prisms, by at most a sample spacing."""
 
 from __future__ import annotations
 
@@ -34,11 +35,20 @@ def _paths(rng, side: float) -> np.ndarray:
     return np.cumsum(steps, axis=1) + rng.uniform(0, side, (40, 1, 3)) * [1, 1, 0.4]
 
 
+def _all_pairs(solid: SolidCost, path: np.ndarray, exact: bool) -> np.ndarray:
+    """Signed clearances (N - 1, k) of every segment of ``path`` to every solid."""
+    n, k = len(path) - 1, len(solid.shape.index)
+    seg, zone = np.repeat(np.arange(n), k), np.tile(np.arange(k), n)
+    return solid.shape.pair_clearance(path[:-1][seg], path[1:][seg], zone,
+                                      exact=exact).reshape(n, k)
+
+
 def _brute_force(solid: SolidCost, paths: np.ndarray) -> np.ndarray:
-    """Summed depth ratios (P,): every segment against every solid."""
+    """Summed depth ratios (P,): every segment against every solid, with the swarm's
+    steering clearance (``exact=False``)."""
     out = []
     for path in paths:
-        clear = solid.shape.clearance(path[:-1], path[1:])
+        clear = _all_pairs(solid, path, exact=False)
         out.append((np.maximum(solid.inflate - clear, 0.0) / solid._scale).sum())
     return np.array(out)
 
@@ -82,3 +92,32 @@ def test_solid_penalty_is_exact_and_refined_lists_change_nothing(count):
         same_total = np.bincount(same_segment // paths.shape[1], weights=same_depth,
                                  minlength=len(paths))
         assert np.array_equal(total, same_total)
+
+
+@pytest.mark.parametrize("count", [30])
+def test_steering_clearance_is_exact_outside_and_a_bounded_lower_depth_inside(count):
+    """``exact=False`` (the swarm's penalty) gives every clearance >= 0 bit for bit and
+    every negative one negative or 0, never deeper than the exact deepest point and at
+    most half a sample spacing of the part inside shallower; so the penalty is zero
+    exactly where the exact one is (a zero-penalty swarm path is still clear)."""
+    rng = np.random.default_rng(count)
+    side = 1000.0
+    zones = _zones(rng, count, side)
+    paths = _paths(rng, side)
+    solids = solid_costs(zones, 6.0, np.zeros(3), np.array([side, side, 100.0]))
+    crossed = 0
+    for solid in solids:
+        for path in paths:
+            exact = _all_pairs(solid, path, exact=True)
+            steer = _all_pairs(solid, path, exact=False)
+            outside = exact >= 0.0
+            assert np.array_equal(steer[outside], exact[outside])
+            assert np.all(steer[~outside] <= 0.0) and np.all(steer >= exact)
+            step = np.linalg.norm(np.diff(path, axis=0), axis=1)[:, None]
+            spacing = np.broadcast_to(step / (2 * 8), exact.shape)  # 9 samples: 8 gaps
+            assert np.all(steer - exact <= spacing * (1 + 1e-9) + 1e-9)
+            if hasattr(solid.shape, "vertices"):
+                convex = np.broadcast_to(solid.shape._convex, exact.shape)
+                assert np.array_equal(steer[convex], exact[convex])
+                crossed += int((steer[~convex] > exact[~convex]).sum())
+    assert crossed >= 10  # the lower bound is really used, and really differs

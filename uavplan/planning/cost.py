@@ -503,7 +503,7 @@ class SolidCost:
         segment, zone = segment[near], zone[near]
         a = a[:, near].T
         b = a + d[:, near].T
-        clear = self.shape.pair_clearance(a, b, zone)
+        clear = self.shape.pair_clearance(a, b, zone, exact=False)
         return np.maximum(self.inflate - clear, 0.0) / self._scale[zone], segment
 
     @cached_property

@@ -539,8 +539,9 @@ class Cylinders:
             np.maximum(best, self.depth(a + t[:, None] * d, zone), out=best)
         return np.where(t0 <= t1, best, 0.0)
 
-    def pair_clearance(self, a, b, zone) -> np.ndarray:
-        """Signed clearance (P,): distance, minus the depth of the deepest point inside."""
+    def pair_clearance(self, a, b, zone, exact: bool = True) -> np.ndarray:
+        """Signed clearance (P,): distance, minus the depth of the deepest point inside
+        (in closed form, so exact whatever ``exact`` says; see :meth:`Prisms.pair_clearance`)."""
         dist = self.pair_distance(a, b, zone)
         deep = np.zeros(len(a))
         i = np.flatnonzero(dist <= 0.0)
@@ -756,20 +757,22 @@ class Prisms:
         inside, edge = _point_ring(p[:, :2], v, w)
         return np.hypot(np.where(inside, 0.0, edge), _height_gap(p[:, 2], lo, hi))
 
-    def pair_clearance(self, a, b, zone) -> np.ndarray:
+    def pair_clearance(self, a, b, zone, exact: bool = True) -> np.ndarray:
         """Signed clearance (P,) of segment a[p]->b[p] to prism zone[p]; each group of
-        similar vertex counts in one pass."""
+        similar vertex counts in one pass. ``exact`` False: the depth of a non-convex
+        prism's deepest point only bounded from below (:meth:`deepest`) — the swarm's
+        steering penalty, never a clearance judgement; every value >= 0 is the same."""
         group, position, subsets = self._groups
         if len(subsets) == 1:
-            return self._pair_clearance(a, b, zone)
+            return self._pair_clearance(a, b, zone, exact)
         out = np.empty(len(a))
         for g, subset in enumerate(subsets):
             sel = np.flatnonzero(group[zone] == g)
             if len(sel):
-                out[sel] = subset._pair_clearance(a[sel], b[sel], position[zone[sel]])
+                out[sel] = subset._pair_clearance(a[sel], b[sel], position[zone[sel]], exact)
         return out
 
-    def _pair_clearance(self, a, b, zone) -> np.ndarray:
+    def _pair_clearance(self, a, b, zone, exact: bool) -> np.ndarray:
         """Distance (m) minus the depth of the deepest point (:meth:`deepest`), taken only
         where the segment meets the prism (distance 0), and the end's depth where
         a + (b - a) does not give b back in the prism's frame (the part between floor and
@@ -782,13 +785,13 @@ class Prisms:
         deep = np.zeros(len(a))
         i = np.flatnonzero(meets)
         if len(i):
-            deep[i] = self.deepest(a[i], b[i], zone[i])
+            deep[i] = self.deepest(a[i], b[i], zone[i], exact)
         i = np.flatnonzero(~meets & ~back)
         if len(i):
             deep[i] = self.depth(b[i], zone[i])
         return dist - deep
 
-    def deepest(self, a, b, zone) -> np.ndarray:
+    def deepest(self, a, b, zone, exact: bool = True) -> np.ndarray:
         """Depth (P,), m, of the deepest point of segments a->b (P, 3) in prisms ``zone``
         (:meth:`depth`: the distance to the solid's boundary; 0 when a segment does not
         enter), convex or not.
@@ -802,15 +805,18 @@ class Prisms:
         depth (at each point no farther than every edge's farther end distance) of the
         segment can be nearest anywhere on it, so only their crossings are candidates, and
         only those whose value exceeds the depth found at nine samples; the depth is taken
-        at each surviving candidate and the best kept."""
+        at each surviving candidate and the best kept. With ``exact`` False, non-convex
+        prisms get only the deepest of the ends and those samples: a lower bound, at most
+        the distance between two samples below the truth (the swarm's steering)."""
         out = np.zeros(len(a))
         convex = self._convex[zone]
         i = np.flatnonzero(convex)
         for part in _chunks(len(i), (self.vertices.shape[1] + 2) ** 2):
             out[i[part]] = self._deepest_convex(a[i[part]], b[i[part]], zone[i[part]])
         i = np.flatnonzero(~convex)
+        deepest = self._deepest if exact else self._sampled_deepest
         for part in _chunks(len(i), 4 * self.vertices.shape[1]):
-            out[i[part]] = self._deepest(a[i[part]], b[i[part]], zone[i[part]])
+            out[i[part]] = deepest(a[i[part]], b[i[part]], zone[i[part]])
         return out
 
     @cached_property
@@ -854,17 +860,30 @@ class Prisms:
         best = np.minimum(best, meet.min(axis=(1, 2)))
         return np.where(t0 <= t1, np.maximum(best, 0.0), 0.0)
 
-    def _deepest(self, a, b, zone) -> np.ndarray:
+    def _sampled(self, a, b, zone) -> tuple[np.ndarray, ...]:
+        """The part between floor and ceiling (parameters t0, t1 (P,), whether it is
+        there), :data:`_DEEP_SAMPLES` parameters evenly over it with their depths (P, S),
+        and the deepest of those and the ends' depths (P,)."""
         lo, hi = self.floors[zone], self.ceilings[zone]
-        d = b - a
-        t0, t1 = _slab(a[:, 2], d[:, 2], lo, hi)
+        t0, t1 = _slab(a[:, 2], b[:, 2] - a[:, 2], lo, hi)
         t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
         enters = t0 <= t1
         t1 = np.where(enters, t1, t0)
         samples = t0[:, None] + (t1 - t0)[:, None] * np.linspace(0.0, 1.0, _DEEP_SAMPLES)
-        sampled = self._depth_at(a, d, zone, samples)
+        sampled = self._depth_at(a, b - a, zone, samples)
         best = sampled.max(axis=1)
         best = np.maximum(best, np.maximum(self.depth(a, zone), self.depth(b, zone)))
+        return t0, t1, enters, samples, sampled, best
+
+    def _sampled_deepest(self, a, b, zone) -> np.ndarray:
+        """:meth:`deepest`'s lower bound from the ends and the samples only."""
+        *_, enters, _, _, best = self._sampled(a, b, zone)
+        return np.where(enters, best, 0.0)
+
+    def _deepest(self, a, b, zone) -> np.ndarray:
+        lo, hi = self.floors[zone], self.ceilings[zone]
+        d = b - a
+        t0, t1, enters, samples, sampled, best = self._sampled(a, b, zone)
         v, w, cen = self._edges(zone)
         start = a[:, :2] - cen
         p, q = start + t0[:, None] * d[:, :2], start + t1[:, None] * d[:, :2]
