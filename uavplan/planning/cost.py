@@ -421,9 +421,13 @@ class ZoneGrid:
 class SolidCost:
     """The depth penalty of one shape type other than spheres (cylinders or prisms).
 
-    For segment j and solid i, with c_ij the exact signed clearance of the segment
-    (:meth:`uavplan.world.zones.Cylinders.pair_clearance`: the 3D distance to the solid, minus
-    the depth of its deepest point when it enters), the depth ratio is
+    For segment j and solid i, with c_ij the signed clearance of the segment
+    (:meth:`uavplan.world.zones.Prisms.pair_clearance` with ``exact=False``: the exact 3D
+    distance to the solid, minus the depth of its deepest point when it enters — for a
+    non-convex prism only a lower bound of that depth, from the ends and nine samples,
+    since this is a steering term; every c_ij >= 0 is exact, so the penalty is zero
+    exactly where the exact one is, and feasibility is judged exactly elsewhere,
+    :func:`uavplan.planning.flyable.required_clearance`), the depth ratio is
     ``max(0, I - c_ij) / (s_i + I)``, I = clearance + planning margin and s_i the
     solid's size (cylinder radius; prism: radius of a disc of its area) — for a sphere
     of radius s_i this is exactly the sphere's ``max(0, 1 - d_ij / R_i)``. Candidate
