@@ -126,7 +126,7 @@ def _workdir(tmp_path: Path) -> Path:
 
 
 def _need_sitl() -> None:
-    if not sitl.available():
+    if not all(part.exists() for part in sitl.BUILDS):
         if os.environ.get("CI") == "true":
             pytest.fail("the SITL builds are missing from ../shared")
         pytest.skip("SITL builds not in ../shared")

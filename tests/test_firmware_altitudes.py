@@ -85,7 +85,7 @@ def test_a_land_high_over_a_zone_descends_through_it(tmp_path):
                                                     (LAND, 50, 50, 25)])
     result = _check(mission, scenario)
     assert result.exit_code == 4, result.output
-    assert "UNSAFE leg seq 2 (approach) -> seq 2: clearance" in result.output
+    assert "UNSAFE leg seq 2 (approach) -> seq 2: enters nfz[0]" in result.output
     route = flown_route(read_mission(mission), parse_scenario(json.loads(scenario.read_text())))
     assert route.points[-1][2] == 0.0  # on the ground, not at 25 m
 
@@ -112,7 +112,7 @@ def test_an_ardupilot_waypoint_at_altitude_0_keeps_the_current_altitude(tmp_path
     mission = _waypoints(tmp_path / "m.waypoints", LEVEL_AT_0)
     result = _check(mission, scenario)
     assert result.exit_code == 4, result.output
-    assert "UNSAFE leg seq 1 -> seq 2: clearance" in result.output
+    assert "UNSAFE leg seq 1 -> seq 2: enters nfz[0]" in result.output
     route = flown_route(read_mission(mission), parse_scenario(json.loads(scenario.read_text())))
     assert route.points[4][2] == 30.0  # seq 2 at the current altitude
     # an altitude under 1 cm is 0 cm to ArduPilot (int32 of z * 100), 1 cm is not
