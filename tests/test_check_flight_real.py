@@ -9,12 +9,12 @@ that reading. With CI=true a missing ``../shared`` log fails instead of skipping
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import require_shared
 from independent import enu, point_segment_distance
 
 from uavplan.cli import main
@@ -25,10 +25,7 @@ LOGS = Path(__file__).resolve().parents[1].parent / "shared" / "real" / "flightl
 
 def real(name: str) -> Path:
     path = LOGS / name
-    if not path.is_file():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{path} is missing (CI must judge the real logs)")
-        pytest.skip(f"{path} is missing")
+    require_shared(path)
     return path
 
 

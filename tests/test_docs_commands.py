@@ -30,6 +30,7 @@ from pathlib import Path
 import pytest
 import sitl
 from click.testing import CliRunner
+from conftest import require_shared
 from sim_vehicle import SimVehicle
 
 from uavplan.cli import main
@@ -126,10 +127,7 @@ def _workdir(tmp_path: Path) -> Path:
 
 
 def _need_sitl() -> None:
-    if not all(part.exists() for part in sitl.BUILDS):
-        if os.environ.get("CI") == "true":
-            pytest.fail("the SITL builds are missing from ../shared")
-        pytest.skip("SITL builds not in ../shared")
+    require_shared(*sitl.BUILDS)
 
 
 def test_the_docs_have_commands_and_every_block_is_run_or_says_why():

@@ -15,16 +15,20 @@ from pathlib import Path
 
 import pytest
 import sitl
+from conftest import require_shared
 from upload_support import uavplan
 
 from uavplan.mission.formats import read_mission
 
-pytestmark = [
-    pytest.mark.sitl,
-    pytest.mark.skipif(not sitl.available(), reason="SITL builds not in ../shared"),
-]
+pytestmark = pytest.mark.sitl
 DAT = (Path(__file__).resolve().parents[1] / ".." / "shared" / "dem" / "N47E008.DAT").resolve()
 MIN_AGL = 30.0
+
+
+@pytest.fixture(autouse=True)
+def _shared_parts():
+    """ArduPilot SITL and the .DAT from ../shared (missing: skipped, failed under CI=true)."""
+    require_shared(*sitl.BUILDS, DAT)
 
 
 def test_ardupilot_flies_a_terrain_mission_and_check_flight_confirms_min_agl(tmp_path):

@@ -3,11 +3,11 @@ the real files in ../shared/dem (tests/dem_reference.py: numpy, struct, tifffile
 
 from __future__ import annotations
 
-import os
 import zipfile
 
 import numpy as np
 import pytest
+from conftest import require_shared
 from dem_reference import (
     SHARED_DEM,
     dat_blocks,
@@ -32,10 +32,7 @@ ADLISWIL = {"lat": 47.31, "lon": 8.524, "alt": 457.0}
 
 @pytest.fixture(autouse=True)
 def _shared_dem():
-    if not HGT.exists():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{SHARED_DEM} is missing")
-        pytest.skip(f"{SHARED_DEM} is missing")
+    require_shared(HGT)
 
 
 def _origin(o: dict) -> Origin:

@@ -4,13 +4,13 @@ line, exit 2; missions keep the band as an independent DEM reader judges them.""
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import require_shared
 from dem_reference import SHARED_DEM, hgt_height, sampled_agl
 from independent import file_legs
 
@@ -22,10 +22,7 @@ ORIGIN = {"lat": 47.31, "lon": 8.524, "alt": 457.0}  # Adliswil
 
 @pytest.fixture(autouse=True)
 def _shared_dem():
-    if not HGT.exists():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{SHARED_DEM} is missing")
-        pytest.skip(f"{SHARED_DEM} is missing")
+    require_shared(HGT)
 
 
 def albis(**terrain) -> dict:
