@@ -439,19 +439,6 @@ class MissionProtocol:
         said = "; ".join(dict.fromkeys(link.texts))
         return f' (vehicle: "{said}")' if said else ""
 
-    def _reason(self) -> str:
-        """The vehicle's own words for a refusal, e.g. ' (vehicle: "Fence exceeds storage
-        size")': its warnings since the transfer began, or the first within REASON_WAIT."""
-        link = self.link
-        if not link.texts:
-            end = time.monotonic() + min(REASON_WAIT, link.deadline.remaining())
-            while not link.texts and time.monotonic() < end:
-                msg = link.recv({"STATUSTEXT"}, end - time.monotonic())
-                if msg is not None and msg.severity <= mavlink.MAV_SEVERITY_WARNING:
-                    link.texts.append(msg.text)
-        said = "; ".join(dict.fromkeys(link.texts))
-        return f' (vehicle: "{said}")' if said else ""
-
     def _out_of_time(self, kind: str) -> str:
         return (f"link timeout: gave up after {self.link.deadline.seconds:g} s"
                 f" (--timeout) during the {kind} transfer")
