@@ -59,6 +59,7 @@ def test_no_planar_path_is_said_to_exist_none(write_scene):
     run = CliRunner().invoke(main, ["plan", str(write_scene(walled_scene())), "-q"])
     assert run.exit_code == 3
     assert "no feasible path exists in the plane" in run.stderr
+    assert "(exact tangent-graph search)" in run.stderr  # the proof
     # with a mission file the track margin joins the clearance, and the message says so
     # (issue 15: it called 2.5 m "the 2.5 m clearance")
     out = write_scene(walled_scene()).with_name("m.plan")

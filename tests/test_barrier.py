@@ -42,6 +42,7 @@ def test_a_closed_ring_is_proven_and_plan_exits_3_saying_no_path_exists(write_sc
     run = CliRunner().invoke(main, ["plan", str(write_scene(_ring())), "-q"])
     assert run.exit_code == 3
     assert "no feasible path exists in the plane" in run.stderr
+    assert "(a grid of cells wholly inside the inflated zones)" in run.stderr  # the proof
 
 
 def test_a_gap_wider_than_needed_is_no_proof_and_a_path_goes_through_it():

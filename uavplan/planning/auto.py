@@ -108,12 +108,14 @@ def plan_auto(scenario, progress=None):
                                   slope=slope, budget=budget).points)
     none_exists = (scenario.planar and straight.points is None and straight.proven
                    and not columns.covered)
+    proof = "exact tangent-graph search"
     if best is None and scenario.planar and not none_exists:  # the search gave up: a proof?
         from .barrier import walls_off
 
         none_exists = walls_off(scenario, need)
+        proof = "a grid of cells wholly inside the inflated zones"
     if best is None and none_exists:
-        reason = _planar_reason(scenario)
+        reason = _planar_reason(scenario, proof)
     if best is None and not scenario.planar:  # no route (or none passed the check)
         from .lattice import lattice_route
 
@@ -210,11 +212,11 @@ def _inside(scenario, path: np.ndarray) -> bool:
     return bool(low and np.all(path <= scenario.bounds_max + 1e-6))
 
 
-def _planar_reason(scenario) -> str:
-    """Why a planar scenario has no path (the exact graph found none)."""
+def _planar_reason(scenario, proof: str) -> str:
+    """Why a planar scenario has no path, and what proved it (``proof``)."""
     return ("no feasible path exists in the plane: the zones, inflated by the required"
             f" {scenario.clearance:g} m + 2 cm rounding margin, wall the start off"
-            " from the goal within the bounds (exact tangent-graph search)")
+            f" from the goal within the bounds ({proof})")
 
 
 def _fallback(scenario, began: float, progress, reason: str = ""):
