@@ -64,13 +64,14 @@ SWARM = {"uavplan.planning.swarm", "uavplan.planning.spline", "uavplan.planning.
          "scipy.interpolate"}
 
 
-DEFAULT_PLAN_LIBRARIES = {"click", "numpy", "shapely", "rustworkx"}  # third-party, top level
+DEFAULT_PLAN_LIBRARIES = {"click", "numpy", "rustworkx"}  # third-party, top level
 
 
 def test_default_plan_imports_only_the_default_pipeline():
     """Issue 16: the default plan of case 10 (a path, no mission) imports the world, the
-    exact pipeline, numpy, shapely and rustworkx, but no scipy at all (its graphs, 4,927
-    edges, are searched by rustworkx: scipy.sparse.csgraph costs ~0.3 s to import), no
+    exact pipeline, numpy and rustworkx, but no scipy at all (its graphs, 4,927 edges,
+    are searched by rustworkx: scipy.sparse.csgraph costs ~0.3 s to import), no shapely
+    (its 40 zones are sorted by boxes, :data:`uavplan.planning.taut.HULL_ZONES`), no
     swarm, no pymap3d (no geodetic output), no pymavlink, no uploader and no matplotlib."""
     modules = _imported_by_command("plan", CASE10, "-q")
     assert "uavplan.planning.auto" in modules and "scipy" not in modules

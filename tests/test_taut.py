@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import parse_scenario
+from uavplan.planning import taut
 from uavplan.planning.columns import Columns
 from uavplan.planning.cruise import cruise_route
 from uavplan.planning.planner import plan
@@ -88,3 +89,25 @@ def test_it_takes_back_the_room_of_a_prisms_covering_circle():
     assert _length(taut) < _length(route.points) - 1.0
     assert corner < _length(taut) < corner + 1.0
     assert plan(s).length <= _length(taut) + 1e-5  # its output: the route at 0.5 m samples
+
+
+def test_the_hull_keeps_fewer_zones_and_the_same_route(monkeypatch):
+    """Above :data:`taut.HULL_ZONES` zones near the route's bounding box, the convex hull
+    refines the selection; a diagonal route through 150 cylinders is tightened the same
+    whether the hull refines it or every box near the bounding box is kept."""
+    rng = np.random.default_rng(7)
+    nfz = [{"shape": "cylinder", "center": c.tolist(), "radius": 2.0, "ceiling": 30.0}
+           for c in rng.uniform(5, 195, (150, 2))
+           if np.hypot(*(c - 10)) > 8 and np.hypot(*(c - 190)) > 8]
+    data = scene(nfz=nfz, clearance=1.0, start=[10, 10, 10], goal=[190, 190, 10],
+                 bounds={"min": [0, 0, 0], "max": [200, 200, 40]})
+    s = parse_scenario(data)
+    route = cruise_route(s, Columns.of(s.zones), s.clearance + 0.05)
+    assert route.points is not None
+    kept = taut._near(route.points, s.zones, s.clearance).count
+    assert len(nfz) > taut.HULL_ZONES and kept < len(nfz)
+    refined = tighten(route.points, s.zones, s.clearance, s.bounds_min, s.bounds_max)
+    monkeypatch.setattr(taut, "HULL_ZONES", len(nfz))
+    assert taut._near(route.points, s.zones, s.clearance).count > kept
+    boxes_only = tighten(route.points, s.zones, s.clearance, s.bounds_min, s.bounds_max)
+    assert np.array_equal(refined, boxes_only)

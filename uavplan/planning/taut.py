@@ -65,15 +65,27 @@ def _length(path: np.ndarray) -> float:
 
 def _near(points: np.ndarray, zones, need: float):
     """The zones whose boxes come within ``need`` (plan view) of the convex hull of
-    ``points``: every route this module makes lies in that hull."""
+    ``points``: every route this module makes lies in that hull. The boxes near the
+    points' bounding box are found first; the hull (shapely) refines them only when more
+    than :data:`HULL_ZONES` remain, so small scenes do not import shapely."""
     if zones.count == 0:
         return zones
+    low, high = zones.boxes()
+    reach = need + 1e-6
+    near = np.all((high[:, :2] >= points[:, :2].min(axis=0) - reach)
+                  & (low[:, :2] <= points[:, :2].max(axis=0) + reach), axis=1)
+    if np.count_nonzero(near) <= HULL_ZONES:
+        return zones.take(near)
     import shapely
 
     hull = shapely.convex_hull(shapely.multipoints(points[:, :2]))
-    low, high = zones.boxes()
-    boxes = shapely.box(low[:, 0], low[:, 1], high[:, 0], high[:, 1])
-    return zones.take(shapely.distance(boxes, hull) <= need + 1e-6)
+    rows = np.flatnonzero(near)
+    boxes = shapely.box(low[rows, 0], low[rows, 1], high[rows, 0], high[rows, 1])
+    near[rows] = shapely.distance(boxes, hull) <= reach
+    return zones.take(near)
+
+
+HULL_ZONES = 64  # zones near the bounding box above which the convex hull sorts them
 
 
 def _clear(zones, a: np.ndarray, b: np.ndarray, need: float) -> np.ndarray:
