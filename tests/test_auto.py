@@ -19,7 +19,7 @@ from uavplan.planning.exact import planar_optimum
 from uavplan.planning.flyable import required_clearance
 from uavplan.planning.planner import plan
 from uavplan.world.scenario import parse_scenario
-from uavplan.world.zones import spheres_clearance as polyline_clearance
+from uavplan.world.spheres import spheres_clearance as polyline_clearance
 
 NO_ROUTE = CruiseRoute(None, float("inf"), None, False, 0)
 PLANAR = scene(bounds={"min": [0, 0, 15], "max": [100, 100, 15]}, start=[5, 5, 15],

@@ -22,7 +22,7 @@ DEFAULT_PLAN_MODULES = {  # the default plan path, stage by stage (issue 16)
     "uavplan", "uavplan.cli", "uavplan.cli.common", "uavplan.cli.plan",
     "uavplan.core", "uavplan.core.errors", "uavplan.core.fileio", "uavplan.core.jsonfields",
     "uavplan.world", "uavplan.world.fields", "uavplan.world.geodesy", "uavplan.world.scenario",
-    "uavplan.world.track_margin", "uavplan.world.zones",
+    "uavplan.world.spheres", "uavplan.world.track_margin", "uavplan.world.zones",
     "uavplan.planning", "uavplan.planning.auto", "uavplan.planning.columns",
     "uavplan.planning.cruise", "uavplan.planning.exact",
     "uavplan.planning.flyable", "uavplan.planning.graph", "uavplan.planning.planner",

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from uavplan.planning.cost import SolidCost, solid_costs
-from uavplan.world.zones import Cylinders, Prisms, Spheres, Zones
+from uavplan.world.solids import Cylinders, Prisms
+from uavplan.world.spheres import Spheres
+from uavplan.world.zones import Zones
 
 
 def _zones(rng, count: int, side: float) -> Zones:

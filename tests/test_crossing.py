@@ -23,7 +23,7 @@ from uavplan.cli import main
 from uavplan.flight.judge import local_track
 from uavplan.flight.logs import read_track
 from uavplan.world.scenario import Origin, parse_scenario
-from uavplan.world.zones import Cylinders, Prisms
+from uavplan.world.solids import Cylinders, Prisms
 
 ORIGIN = Origin(47.397742, 8.545594, 488.0)
 PRISM = {"shape": "prism", "polygon": [[-2, -2], [2, -2], [2, 2], [-2, 2]], "ceiling": 30}

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from uavplan.planning import exact
 from uavplan.planning.exact import planar_optimum, shortest_route
 from uavplan.world.scenario import parse_scenario
-from uavplan.world.zones import spheres_clearance as polyline_clearance
+from uavplan.world.spheres import spheres_clearance as polyline_clearance
 
 
 def one_disc(d: float, r: float) -> float:

@@ -22,7 +22,7 @@ from uavplan.mission.safety import flown_route
 from uavplan.mission.settings import ExportSettings
 from uavplan.planning.planner import plan
 from uavplan.world.geodesy import geodetic2local
-from uavplan.world.zones import Cylinders, Prisms
+from uavplan.world.solids import Cylinders, Prisms
 
 RNG_SEED = 11
 

@@ -64,7 +64,8 @@ from ..core.errors import InputError
 from ..mission.safety import CLEARANCE_SLACK
 from ..world.geodesy import geodetic2local
 from ..world.scenario import Scenario, zone_label
-from ..world.zones import segment_squared_distances
+from ..world.spheres import segment_squared_distances
+from ..world.zones import Zones
 from .glitches import Glitch, Step, clean
 from .logs import Track
 
@@ -260,13 +261,11 @@ def airborne_window(height: np.ndarray) -> slice | None:
 def ground_floored(scenario: Scenario) -> Scenario:
     """``scenario`` with every cylinder and prism floor at z <= 0 lowered to
     -:data:`GROUND_TOLERANCE` (module docstring)."""
-    zones = scenario.zones
-    lowered = []
-    for shape in (zones.cylinders, zones.prisms):
-        floors = np.where(shape.floors <= 0, np.minimum(shape.floors, -GROUND_TOLERANCE),
-                          shape.floors)
-        lowered.append(replace(shape, floors=floors))
-    return replace(scenario, zones=replace(zones, cylinders=lowered[0], prisms=lowered[1]))
+    shapes = [shape if shape.kind == "sphere" else replace(
+        shape, floors=np.where(shape.floors <= 0, np.minimum(shape.floors, -GROUND_TOLERANCE),
+                               shape.floors))
+              for shape in scenario.zones.shapes]
+    return replace(scenario, zones=Zones(*shapes))
 
 
 def check_track(track: Track, scenario: Scenario, altitude: str = "amsl",

@@ -28,7 +28,9 @@ import numpy as np
 
 from ..world.geodesy import geodetic2local, local2geodetic
 from ..world.scenario import Scenario
-from ..world.zones import Cylinders, Prisms, Spheres, Zones
+from ..world.solids import Cylinders, Prisms
+from ..world.spheres import Spheres
+from ..world.zones import Zones
 from .item import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,

@@ -57,7 +57,12 @@ class Columns:
         """The columns of a :class:`~uavplan.world.zones.Zones`: prisms of at most
         :data:`EXACT_VERTICES` vertices by their vertices (columns of radius 0) and
         polygons, larger ones by covering circles."""
-        s, cyl, prisms = zones.spheres, zones.cylinders, zones.prisms
+        s = zones.spheres
+        if zones.only_spheres:  # no columns, and no import of the solids' module
+            none = np.zeros(0)
+            return cls(s.centers, s.radii, np.zeros((0, 2)), none, none, none,
+                       np.zeros(0, np.intp), np.zeros(0, np.intp), (), False)
+        cyl, prisms = zones.cylinders, zones.prisms
         exact = prisms.counts <= EXACT_VERTICES
         rows = np.flatnonzero(exact)
         rings = tuple(prisms.vertices[r, :prisms.counts[r]] for r in rows)

@@ -36,7 +36,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..world.zones import segment_squared_distances, surface_clearance  # noqa: F401 (re-exported)
+from ..world.spheres import segment_squared_distances, surface_clearance  # noqa: F401 (re-exported)
 
 PENALTY_WEIGHT = 100.0  # beta
 _PRUNE_SLACK = 1e-6  # m added to the pruning reach, so rounding never drops a touching pair

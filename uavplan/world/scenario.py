@@ -53,7 +53,8 @@ from ..core.fileio import read_input
 from ..core.jsonfields import FieldReader, kind, shown
 from .fields import MAX_COORDINATE, MAX_LENGTH, MAX_ZONE_NAME, polygon, vector
 from .geodesy import Origin
-from .zones import Cylinders, Prisms, Spheres, Zones
+from .spheres import Spheres
+from .zones import Zones
 
 PSO_ALGORITHMS = ("npso", "wpso", "cpso")  # the paper's variants
 ALGORITHMS = ("auto", *PSO_ALGORITHMS)  # auto: the default pipeline (uavplan.planning.auto)
@@ -435,13 +436,16 @@ def parse_zones(v: FieldReader, entries: list, where: str) -> Zones:
             for column, value in zip(prisms, (i, polygon(v, zone["polygon"], f"{at}.polygon"),
                                               floor, ceiling), strict=True):
                 column.append(value)
-    return Zones(
-        Spheres(np.array(spheres[0], np.intp), np.array(spheres[1], float).reshape(-1, 3),
-                np.array(spheres[2], float)),
-        Cylinders(np.array(cylinders[0], np.intp), np.array(cylinders[1], float).reshape(-1, 2),
-                  *(np.array(c, float) for c in cylinders[2:])),
-        Prisms.from_polygons(prisms[0], prisms[1], prisms[2], prisms[3]),
-    )
+    shapes = [Spheres(np.array(spheres[0], np.intp), np.array(spheres[1], float).reshape(-1, 3),
+                      np.array(spheres[2], float))]
+    if cylinders[0] or prisms[0]:  # vertical solids: their module only when a scene has them
+        from .solids import Cylinders, Prisms
+
+        shapes += [Cylinders(np.array(cylinders[0], np.intp),
+                             np.array(cylinders[1], float).reshape(-1, 2),
+                             *(np.array(c, float) for c in cylinders[2:])),
+                   Prisms.from_polygons(prisms[0], prisms[1], prisms[2], prisms[3])]
+    return Zones(*shapes)
 
 
 def _radius(v: FieldReader, value: Any, where: str) -> float:
