@@ -426,7 +426,7 @@ class SolidCost:
     """The depth penalty of one shape type other than spheres (cylinders or prisms).
 
     For segment j and solid i, with c_ij the signed clearance of the segment
-    (:meth:`uavplan.world.zones.Prisms.pair_clearance` with ``exact=False``: the exact 3D
+    (:meth:`uavplan.world.solids.Prisms.pair_clearance` with ``exact=False``: the exact 3D
     distance to the solid, minus the depth of its deepest point when it enters — for a
     non-convex prism only a lower bound of that depth, from the ends and nine samples,
     since this is a steering term; every c_ij >= 0 is exact, so the penalty is zero
@@ -440,7 +440,7 @@ class SolidCost:
     as for spheres.
     """
 
-    shape: object  # uavplan.world.zones.Cylinders or Prisms, only the solids near the bounds
+    shape: object  # uavplan.world.solids.Cylinders or Prisms, only the solids near the bounds
     inflate: float  # I, m
     bounds_min: np.ndarray
     bounds_max: np.ndarray
