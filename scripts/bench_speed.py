@@ -78,6 +78,7 @@ from uavplan.world.scenario import Scenario, load_scenario, parse_scenario
 ROOT = Path(__file__).resolve().parents[1]
 CASE10 = Path(__file__).resolve().parents[1] / "missions" / "paper" / "case10.json"
 REPEATS = 3  # the fast timings are the best of this many runs
+RATIO_RUNS = 9  # alternating runs of each process for the default / n-PSO ratio
 SCALE_COUNTS = (100, 300, 1000)
 SCALE_SIDE = 5000.0  # m
 SCALE_HEIGHT = 150.0  # m
@@ -241,28 +242,31 @@ def _process_cpu(args: list[str], env: dict[str, str] | None = None) -> float:
 
 def _process_ratio() -> None:
     """Issue 16's goal, as processes: the default ``uavplan plan`` of case 10 (a path, no
-    mission file) against the paper's n-PSO at 200 x 150, whole-process CPU, best of
-    :data:`REPEATS` each (goal: ratio <= 0.25). Measured as this shell runs them, and
-    again with Python's bytecode cached (as ``pip install`` leaves a package): with
-    ``PYTHONDONTWRITEBYTECODE`` set, every process compiles every uavplan module it imports."""
+    mission file) against the paper's n-PSO at 200 x 150, whole-process CPU (goal: ratio
+    <= 0.25). The two run alternately, :data:`RATIO_RUNS` times each, so both see the same
+    machine; the ratio of the best runs and of the medians are printed. Measured as this
+    shell runs them, and again with Python's bytecode cached (as ``pip install`` leaves a
+    package): with ``PYTHONDONTWRITEBYTECODE`` set, every process compiles every uavplan
+    module it imports."""
     default_args = ["plan", str(CASE10), "-q"]
     swarm_args = ["plan", str(CASE10), "-q", "-a", "npso", "--particles", "200",
                   "--iterations", "150"]
-    default = min(_process_cpu(default_args) for _ in range(REPEATS))
-    swarm = min(_process_cpu(swarm_args) for _ in range(REPEATS))
     flag = os.environ.get("PYTHONDONTWRITEBYTECODE")
-    print(f"  processes: uavplan plan {default:.2f} s CPU, -a npso 200 x 150 {swarm:.2f} s CPU;"
-          f" default / n-PSO {default / swarm:.3f} (goal <= 0.25)"
-          f"{f'; PYTHONDONTWRITEBYTECODE={flag}' if flag else ''}")
     with tempfile.TemporaryDirectory() as cache:
         cached = {key: value for key, value in os.environ.items()
                   if key != "PYTHONDONTWRITEBYTECODE"} | {"PYTHONPYCACHEPREFIX": cache}
         _process_cpu(default_args, cached)  # compile once into the cache
         _process_cpu(swarm_args, cached)
-        default = min(_process_cpu(default_args, cached) for _ in range(REPEATS))
-        swarm = min(_process_cpu(swarm_args, cached) for _ in range(REPEATS))
-    print(f"  bytecode cached: uavplan plan {default:.2f} s CPU, -a npso 200 x 150 {swarm:.2f} s"
-          f" CPU; default / n-PSO {default / swarm:.3f}")
+        shell = f"as this shell runs it{f' (PYTHONDONTWRITEBYTECODE={flag})' if flag else ''}"
+        for label, env in ((shell, None), ("bytecode cached", cached)):
+            runs = [(_process_cpu(default_args, env), _process_cpu(swarm_args, env))
+                    for _ in range(RATIO_RUNS)]
+            default, swarm = (np.array(side) for side in zip(*runs, strict=True))
+            best, median = default.min() / swarm.min(), np.median(default) / np.median(swarm)
+            print(f"  processes, {label}: uavplan plan {default.min():.3f} s CPU best,"
+                  f" {np.median(default):.3f} median; -a npso 200 x 150 {swarm.min():.3f} best,"
+                  f" {np.median(swarm):.3f} median; default / n-PSO {best:.3f} best,"
+                  f" {median:.3f} median (goal <= 0.25)")
 
 
 def _row(label: str, scene: Scenario, export: bool = False, **options) -> float:
