@@ -30,6 +30,7 @@ pytestmark = pytest.mark.sitl
 DEM = (Path(__file__).resolve().parents[1] / ".." / "shared" / "dem").resolve()
 DAT, HGT = DEM / "N47E008.DAT", DEM / "N47E008.hgt"
 MIN_AGL = 30.0
+MAX_AGL_DOWN = 150.0  # m: room for the legs at 10 m/s down the slope
 
 
 @pytest.fixture(autouse=True)
@@ -102,6 +103,39 @@ def test_ardupilot_flies_a_terrain_frame_mission_on_terrain_uavplan_serves(tmp_p
     run = uavplan("check-flight", str(flight.tlog), str(scenario), "--mission", str(mission))
     assert run.code == 0, run.stdout + run.stderr
     assert _min_agl(run) >= MIN_AGL
+
+
+def _max_agl(run) -> float:
+    line = next(x for x in run.stdout.splitlines() if x.startswith("terrain: min AGL"))
+    return float(line.split("max AGL ")[1].split()[0])
+
+
+def test_ardupilot_follows_terrain_down_the_slope_inside_the_band(tmp_path):
+    """The same slope flown down in ``MAV_FRAME_GLOBAL_TERRAIN_ALT`` at Copter's default
+    speed (10 m/s): the ground falls away (2.4 m/s) faster than ``WPNAV_SPEED_DN`` (1.5
+    m/s) lets Copter descend, so it trails above its terrain target; the legs keep the
+    band narrowed for that, and check-flight finds the flown track inside the plain band."""
+    data = _up_the_slope([str(HGT)], max_agl=MAX_AGL_DOWN)
+    data["start"], data["goal"] = data["goal"], data["start"]
+    scenario = tmp_path / "down.json"
+    scenario.write_text(json.dumps(data))
+    mission = tmp_path / "down.plan"
+    run = uavplan("plan", str(scenario), "-o", str(mission), "--altitude-frame", "terrain")
+    assert run.code == 0, run.stderr
+    loaded = read_mission(mission)
+    home = loaded.home
+    with sitl.start_ardupilot(tmp_path, (home.lat, home.lon, home.alt),
+                              params={"TERRAIN_SPACING": 30}) as vehicle:
+        run = uavplan("upload", str(mission), "--connect", vehicle.url, "--timeout", "60",
+                      "--terrain", str(HGT))
+        assert run.code == 0, run.stdout + run.stderr
+        flight = sitl.fly_mission(vehicle, tmp_path / "down.tlog", timeout=240,
+                                  terrain=dem_ground([HGT], loaded))
+    assert flight.landed, f"no landing within the time limit ({flight.seconds:.0f} s)"
+    run = uavplan("check-flight", str(flight.tlog), str(scenario), "--mission", str(mission))
+    assert run.code == 0, run.stdout + run.stderr
+    assert _min_agl(run) >= MIN_AGL and _max_agl(run) <= MAX_AGL_DOWN
+    assert "track margin" not in run.stdout  # 7.4 m above its legs, 0.4 m beside them
 
 
 def test_terrain_the_dem_does_not_know_is_never_claimed_held(tmp_path):

@@ -12,6 +12,7 @@ from ..core.errors import UnsafeMissionError
 from ..flight.glitches import MAX_SPEED
 from ..flight.judge import AIRBORNE_HEIGHT, ALTITUDES, FlightReport, check_track
 from ..flight.logs import SOURCES, read_flights
+from ..mission.item import TERRAIN_FRAMES
 from ..mission.safety import flown_route
 from ..world.scenario import load_scenario
 from ..world.track_margin import TRACK_MARGINS
@@ -109,12 +110,16 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
         mine = list(notes)
         if mission_file is not None and report.deviation is not None:
             margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
-            if report.deviation.distance > margin:
+            # terrain-frame legs: the height trails the terrain target by the follow lag,
+            # which the plan budgets by --speed; the track margin is the horizontal part
+            follows = any(item.frame in TERRAIN_FRAMES for item in mission.items)
+            strayed = report.deviation.horizontal if follows else report.deviation.distance
+            if strayed > margin:
                 mine.append(
-                    f"the track strayed {report.deviation.distance:.2f} m from the mission's"
-                    f" legs, more than the {margin:g} m track margin uavplan plans"
-                    f" {mission.firmware} missions with: plan this vehicle's missions with a"
-                    " larger --track-margin")
+                    f"the track strayed {strayed:.2f} m {'horizontally ' if follows else ''}"
+                    f"from the mission's legs, more than the {margin:g} m track margin uavplan"
+                    f" plans {mission.firmware} missions with: plan this vehicle's missions"
+                    " with a larger --track-margin")
         found = report.problems() + (agl.problems if agl is not None else [])
         if len(flights) > 1:
             found = [f"flight {track.flight}: {line}" for line in found]

@@ -12,7 +12,9 @@ limit, that lags. An acceleration-limited follower fits the three flights: the g
 climbs at ``r = speed * slope`` m/s and the lag is ``r² / (2 a)`` with ``a`` 0.47, 0.52
 and 0.54 m/s²; :data:`FOLLOW_ACCEL` is below all three, so the predicted lag is above
 every measured one. Descending slopes are taken to lag the same way (above the legs:
-max_agl); that side was not measured (0.2-0.3 m above the target on these flights).
+max_agl). Measured down the same slope at 10 m/s, planned with a 10.5 m lag over a 0.31
+slope: Copter slowed to 4.0-6.6 m/s over the steepest stretch, and the track stayed
+within 7.40 m of its legs (0.40 m horizontally).
 """
 
 from __future__ import annotations
