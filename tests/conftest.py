@@ -10,7 +10,15 @@ import pytest
 from mavsdk.component_type import ComponentType
 from mavsdk.mavsdk import Configuration, Mavsdk
 from mavsdk.plugins.mission_raw.mission_raw import MissionRaw
-from pymavlink.dialects.v20 import common as mavlink
+
+# One pymavlink state for the whole run, the one uavplan.link sets: MAVLink 2, the common
+# dialect. A module that set MAVLINK20 after mavutil was imported without it (tests/sitl.py
+# after tests/independent.py's mavwp) left mavutil's v1 classes taking v2 arguments.
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+mavutil.set_dialect("common")
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"  # ../shared from the repo root
 
