@@ -45,6 +45,23 @@ class Script:
     # answer MISSION_REQUEST_LIST and the first request first with a late
     # MAV_MISSION_INVALID_SEQUENCE NACK (ArduPilot's answer to an item sent ahead, late)
     late_nack: bool = False
+    # after sending this many items of its next download, start it again at item 0 with a
+    # fresh MISSION_COUNT (PX4 when a repeated MISSION_REQUEST_LIST reaches it), and from
+    # then on, as PX4, refuse a request for any item but the next one (or the one before)
+    # with MAV_MISSION_ERROR and drop the transfer; refusal_lost: that NACK is lost
+    recount_after: int | None = None
+    # after sending this many items of its next download, refuse the next request for a
+    # new item with MAV_MISSION_ERROR and drop the transfer (PX4 when a late duplicate of
+    # an earlier request reaches it)
+    refuse_after: int | None = None
+    refusal_lost: bool = False
+    # final MISSION_ACKs of downloads that are lost: until one of the download's type
+    # arrives (or 3 s pass) the vehicle stays in the finished download and, as PX4,
+    # answers a MISSION_COUNT for any list with MAV_MISSION_ERROR naming the download's type
+    lost_final_acks: int = 0
+    lost_clears: int = 0  # MISSION_CLEAR_ALLs that are lost
+    # upload: the first request for each of these seqs is lost (asked again 0.5 s later)
+    lost_requests: set[int] = field(default_factory=set)
     requests_seen: list[tuple[str, int]] = field(default_factory=list)
 
 
@@ -59,12 +76,18 @@ class ScriptedVehicle:
         self.received_signed: list[bool] = []
         self.acks_received: list[tuple[int, int]] = []  # (result, mission_type)
         self.ignored_requests: list[int] = []  # seqs asked for outside a download
+        self.refused_requests: list[int] = []  # seqs a download refused (MAV_MISSION_ERROR)
+        self.busy_refusals: list[int] = []  # mission types of counts refused during a download
+        self.clears: list[float] = []  # when each MISSION_CLEAR_ALL arrived (monotonic s)
+        self.list_requests: list[float] = []  # when each MISSION_REQUEST_LIST arrived
+        self.refused_at: list[float] = []  # when each download refusal was sent
         self._conn = mavutil.mavlink_connection(
             device or f"udpin:127.0.0.1:{self.port}", source_system=1, source_component=1
         )
         self._kind = (device or "udpin").split(":")[0]
         if self.script.signing_key is not None:
             self._conn.setup_signing(self.script.signing_key, sign_outgoing=True)
+        self._gcs = (255, 190)  # the ground station's ids: where answers go
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -98,18 +121,24 @@ class ScriptedVehicle:
             if msg is None or msg.get_type() == "BAD_DATA":
                 continue
             self.received_signed.append(msg.get_signed())
+            self._gcs = (msg.get_srcSystem(), msg.get_srcComponent())
             kind = msg.get_type()
             if kind == "MISSION_COUNT" and self._booting():  # "Only 0 items are supported"
                 self._ack(mavlink.MAV_MISSION_NO_SPACE, msg.mission_type)
             elif kind == "MISSION_COUNT":
                 self._receive(msg.count, msg.mission_type)
             elif kind == "MISSION_REQUEST_LIST":
+                self.list_requests.append(time.monotonic())
                 self._send(msg.mission_type)
             elif kind == "MISSION_ACK":
                 self.acks_received.append((msg.type, msg.mission_type))
             elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
                 self.ignored_requests.append(msg.seq)
             elif kind == "MISSION_CLEAR_ALL":
+                self.clears.append(time.monotonic())
+                if self.script.lost_clears:
+                    self.script.lost_clears -= 1
+                    continue
                 self.stored[msg.mission_type] = []
                 self._ack(mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)
 
@@ -122,16 +151,19 @@ class ScriptedVehicle:
         return True
 
     def _ack(self, result: int, mission_type: int) -> None:
-        self._conn.mav.mission_ack_send(255, 190, result, mission_type)
+        self._conn.mav.mission_ack_send(*self._gcs, result, mission_type)
 
     def _request(self, seq: int, mission_type: int) -> None:
         script = self.script
         name = "MISSION_REQUEST" if script.legacy_requests else "MISSION_REQUEST_INT"
         script.requests_seen.append((name, seq))
+        if seq in script.lost_requests:
+            script.lost_requests.discard(seq)
+            return
         if script.legacy_requests:
-            self._conn.mav.mission_request_send(255, 190, seq, mission_type)
+            self._conn.mav.mission_request_send(*self._gcs, seq, mission_type)
         else:
-            self._conn.mav.mission_request_int_send(255, 190, seq, mission_type)
+            self._conn.mav.mission_request_int_send(*self._gcs, seq, mission_type)
 
     def _receive(self, count: int, mission_type: int) -> None:
         script = self.script
@@ -174,30 +206,57 @@ class ScriptedVehicle:
 
     def _send(self, mission_type: int) -> None:
         items = self.stored[mission_type]
-        give_up, self.script.give_up_after = self.script.give_up_after, None
+        script = self.script
+        give_up, script.give_up_after = script.give_up_after, None
+        recount, script.recount_after = script.recount_after, None
+        refuse, script.refuse_after = script.refuse_after, None
         sent = 0
-        if self.script.late_nack:
+        in_sequence: int | None = None  # after a recount: the next seq it answers
+        if script.late_nack:
             self._ack(mavlink.MAV_MISSION_INVALID_SEQUENCE, mission_type)
-        self._conn.mav.mission_count_send(255, 190, len(items), mission_type)
+        self._conn.mav.mission_count_send(*self._gcs, len(items), mission_type)
         end = time.monotonic() + 3.0
         while time.monotonic() < end:
             msg = self._conn.recv_match(
-                type=["MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True, timeout=0.1
+                type=["MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_COUNT"], blocking=True,
+                timeout=0.1,
             )
             if msg is None:
                 continue
+            if msg.get_type() == "MISSION_COUNT":  # PX4: "IGN MISSION_COUNT: Busy"
+                self.busy_refusals.append(msg.mission_type)
+                self._ack(mavlink.MAV_MISSION_ERROR, mission_type)
+                continue
+            end = time.monotonic() + 3.0  # the transfer times out 3 s after it last heard
             if msg.get_type() == "MISSION_ACK":
+                if msg.mission_type != mission_type:
+                    continue
+                if script.lost_final_acks:
+                    script.lost_final_acks -= 1
+                    continue
                 self.acks_received.append((msg.type, msg.mission_type))
                 return
             if sent == give_up:
                 self.ignored_requests.append(msg.seq)
                 return
+            if (sent == refuse and msg.seq >= sent) or (
+                    in_sequence is not None and msg.seq not in (in_sequence, in_sequence - 1)):
+                self.refused_requests.append(msg.seq)
+                self.refused_at.append(time.monotonic())
+                if not script.refusal_lost:
+                    self._ack(mavlink.MAV_MISSION_ERROR, mission_type)
+                return
             if 0 <= msg.seq < len(items):
-                if self.script.late_nack and sent == 0:
+                if script.late_nack and sent == 0:
                     self._ack(mavlink.MAV_MISSION_INVALID_SEQUENCE, mission_type)
                 sent += 1
                 it = items[msg.seq]
                 self._conn.mav.mission_item_int_send(
-                    255, 190, it.seq, it.frame, it.command, it.current, it.autocontinue,
+                    *self._gcs, it.seq, it.frame, it.command, it.current, it.autocontinue,
                     it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mission_type,
                 )
+                if in_sequence is not None:
+                    in_sequence = max(in_sequence, msg.seq + 1)
+                if sent == recount:
+                    self._conn.mav.mission_count_send(*self._gcs, len(items), mission_type)
+                    in_sequence = 0

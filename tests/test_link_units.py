@@ -6,11 +6,14 @@ import math
 from dataclasses import replace
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 from upload_support import HOME, waypoints
 
 from uavplan.core.errors import InputError, VerificationError
 from uavplan.link.protocol import result_name
+from uavplan.link.roundtrip import CEILING, DEFAULT, FLOOR, RoundTrip
 from uavplan.link.signing import read_signing_key
 from uavplan.link.url import parse_url
 from uavplan.link.verify import verify_items
@@ -160,3 +163,17 @@ def test_signing_key_files(tmp_path):
         read_signing_key(short)
     with pytest.raises(InputError, match="cannot read signing key"):
         read_signing_key(tmp_path / "missing.key")
+
+
+@settings(max_examples=300, deadline=None)
+@given(srtt=st.floats(0.0, 3.0), rttvar=st.floats(0.0, 1.0), retry=st.integers(0, 20))
+def test_retry_timeouts_double_up_to_four_times_the_measured_one(srtt, rttvar, retry):
+    """Loss on a radio link is not congestion: a resend waits at most 4 measured timeouts
+    (2 doublings), never less than the first wait, never more than the 1.5 s ceiling;
+    before any sample, the protocol's 1.5 s default."""
+    measured = RoundTrip(srtt=srtt, rttvar=rttvar, samples=1)
+    first = measured.timeout(0)
+    assert FLOOR <= first <= CEILING
+    assert first <= measured.timeout(retry) <= min(CEILING, 4 * first) + 1e-12
+    assert measured.timeout(retry) == min(CEILING, first * 2 ** min(retry, 2))
+    assert RoundTrip().timeout(retry) == DEFAULT

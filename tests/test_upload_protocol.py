@@ -12,9 +12,11 @@ from upload_support import HOME, mission, same_items
 from uavplan.core.errors import LinkTimeoutError, VehicleRejectedError, VerificationError
 from uavplan.link.connection import MavlinkLink
 from uavplan.link.deadline import Deadline
-from uavplan.link.protocol import FINAL_ACK_COPIES, RETRIES, MissionProtocol
+from uavplan.link.protocol import ABORT_RTOS, FINAL_ACK_COPIES, RETRIES, MissionProtocol
+from uavplan.link.roundtrip import FLOOR
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
+from uavplan.link.wire import to_wire
 from uavplan.mission.item import (
     MAV_FRAME_GLOBAL,
     MAV_MISSION_TYPE_FENCE,
@@ -181,3 +183,76 @@ def test_a_late_invalid_sequence_nack_does_not_end_a_download():
         script.late_nack = True
         held = download_mission(parse_url(vehicle.url), timeout=10, attempts=1)
         assert same_items(planned.items, held.items)
+
+
+def test_a_download_px4_starts_again_at_item_0_is_started_again_at_once():
+    """PX4 answers a repeated MISSION_REQUEST_LIST mid-download (a duplicate held back by
+    the link, or one resent while its count was on the way) with a fresh MISSION_COUNT and
+    starts its transfer again at item 0; the request already on its way for a later item
+    it then refuses with MAV_MISSION_ERROR and drops the transfer. With that NACK lost
+    too, the download starts again on the fresh count instead of asking into the dropped
+    transfer until protocol.SILENCE has passed."""
+    planned = mission(8, firmware="px4")
+    script = Script(autopilot=mavlink.MAV_AUTOPILOT_PX4)
+    with ScriptedVehicle(script) as vehicle:
+        _upload(vehicle, planned)
+        script.recount_after, script.refusal_lost = 3, True
+        vehicle.ignored_requests.clear()
+        held = download_mission(parse_url(vehicle.url), timeout=30, attempts=1)
+        assert same_items(planned.items, held.items)
+        assert vehicle.refused_requests == [3]
+        assert vehicle.ignored_requests == []
+
+
+def test_a_download_px4_dropped_with_an_error_is_asked_for_again_within_a_round_trip():
+    """PX4 drops a download with MAV_MISSION_ERROR when a late duplicate of an earlier
+    request reaches it, and is idle at once: the download asks for the list again after
+    one round-trip timeout (late answers drain meanwhile), not after the 8 that an
+    ArduPilot busy receiving a list needs (MAV_MISSION_DENIED)."""
+    planned = mission(8, firmware="px4")
+    script = Script(autopilot=mavlink.MAV_AUTOPILOT_PX4)
+    with ScriptedVehicle(script) as vehicle:
+        _upload(vehicle, planned)
+        script.refuse_after = 3
+        vehicle.list_requests.clear()
+        held = download_mission(parse_url(vehicle.url), timeout=30, attempts=1)
+        assert same_items(planned.items, held.items)
+        assert vehicle.refused_requests == [3]
+        asked_again = [at for at in vehicle.list_requests if at > vehicle.refused_at[0]]
+        assert asked_again[0] - vehicle.refused_at[0] < ABORT_RTOS * FLOOR
+
+
+def test_px4_held_by_a_download_whose_acks_were_lost_is_released_by_the_upload():
+    """PX4 stays in a finished download until a MISSION_ACK of its type arrives (or its
+    5 s timeout passes) and answers a MISSION_COUNT for any list with MAV_MISSION_ERROR
+    naming the download's type: the upload cancels that transfer and counts again at
+    once, instead of counting into the refusal until the vehicle times out."""
+    planned = mission(6, fence=2, firmware="px4")
+    script = Script(autopilot=mavlink.MAV_AUTOPILOT_PX4, lost_final_acks=FINAL_ACK_COPIES)
+    with ScriptedVehicle(script) as vehicle:
+        upload_mission(planned, parse_url(vehicle.url), timeout=10, attempts=1)
+        assert same_items(planned.fence, vehicle.stored[MAV_MISSION_TYPE_FENCE])
+        assert vehicle.busy_refusals == [MAV_MISSION_TYPE_FENCE]
+        assert (mavlink.MAV_MISSION_OPERATION_CANCELLED,
+                MAV_MISSION_TYPE_MISSION) in vehicle.acks_received
+
+
+def test_a_request_the_vehicle_repeated_on_its_own_is_not_timed():
+    """PX4 asks again for an item by itself 0.25 s after a request it got no answer to
+    (MissionRawServer after 0.5 s, ArduPilot after 1 s): a request that comes that late
+    may answer nothing we sent, and timing it (as on the first exchange, before the link's
+    round trip is known and our own resend waits 1.5 s) made every wait 0.4-0.8 s on a
+    link of 1 ms (Karn's rule: only exchanges that are not ambiguous are timed)."""
+    planned = mission(6, firmware="px4")
+    script = Script(autopilot=mavlink.MAV_AUTOPILOT_PX4, lost_requests={0})
+    with ScriptedVehicle(script) as vehicle:
+        link = MavlinkLink(parse_url(vehicle.url), Deadline(10))
+        try:
+            link.wait_vehicle()
+            protocol = MissionProtocol(link)
+            protocol.upload(to_wire(planned.items, "px4", MAV_MISSION_TYPE_MISSION),
+                            MAV_MISSION_TYPE_MISSION)
+        finally:
+            link.close()
+        assert same_items(planned.items, vehicle.stored[MAV_MISSION_TYPE_MISSION])
+        assert protocol.rtt.samples == len(planned.items) - 1  # every request but item 0's

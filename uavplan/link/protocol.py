@@ -5,7 +5,8 @@ Follows https://mavlink.io/en/services/mission.html for each ``mission_type``
 
 * Every wait follows the link's measured round trip (:mod:`uavplan.link.roundtrip`):
   the spec's 1.5 s until the first answer, then smoothed RTT + 4 deviations, at least
-  0.1 s, doubling per retry up to 1.5 s.
+  0.1 s, doubling per retry up to 4 times that (and 1.5 s). On upload a request that
+  comes later than the vehicle asks again by itself (:data:`REREQUEST`) is not timed.
 * A message left unanswered is resent, up to :data:`RETRIES` times (the spec's 5 lose
   one transfer in ~50 at 20 % loss each way; 10 lose one in ~10⁵). On upload the
   vehicle drives: a silent vehicle gets the last item again, and the one after it
@@ -21,6 +22,15 @@ Follows https://mavlink.io/en/services/mission.html for each ``mission_type``
   or its own timeout: it falls silent) is started again from ``MISSION_COUNT`` /
   ``MISSION_REQUEST_LIST``, up to :data:`RESTARTS` times; any other NACK is the
   vehicle's judgement and ends the transfer. Everything stays within the deadline.
+* PX4 (v1.16 ``MavlinkMissionManager``) answers a download's requests only in sequence
+  (the next item or the one before; any other ends the transfer with
+  ``MAV_MISSION_ERROR``, and it is idle at once), starts a download again at item 0
+  with a fresh ``MISSION_COUNT`` when a repeated ``MISSION_REQUEST_LIST`` reaches it
+  (the request then on its way is refused), and stays in a finished download until a
+  ``MISSION_ACK`` reaches it, answering a ``MISSION_COUNT`` for any list meanwhile with
+  ``MAV_MISSION_ERROR`` naming the download's type. A download restarts on such a
+  count, after one round-trip timeout (not the 8 an ArduPilot busy receiving a list
+  needs); an upload refused that way cancels the other transfer and counts again.
 * A transfer that fails is cancelled with ``MISSION_ACK(MAV_MISSION_OPERATION_CANCELLED)``
   so the vehicle does not wait for it.
 
@@ -43,18 +53,22 @@ from ..mission.item import (
     MissionItem,
 )
 from .connection import MavlinkLink, mavlink
-from .roundtrip import RoundTrip
+from .roundtrip import CEILING, RoundTrip
 
 RETRIES = 10  # resends of one unanswered message
 ACK_RETRIES = 3  # upload: resends of the last item while only the final ACK is missing
 RESTARTS = 4  # whole transfers started again after the vehicle aborted one
 SILENT_RESTARTS = 1  # upload: ... of which after the vehicle fell silent
 SILENCE = 3.0  # s: a vehicle silent this long has given up the transfer (or the link is gone)
-UPLOAD_BACKOFF = 2  # upload: the vehicle re-requests by itself; resend at most every 4 RTOs
-ABORT_RETRY = 3  # upload: after an abort, wait 8 RTOs (at least 0.8 s) for a request
+ABORT_RTOS = 8  # after an abort: RTOs (at least 0.8 s) to wait for a request (upload),
+# or for a vehicle busy receiving a list to finish it (download, MAV_MISSION_DENIED)
 FINAL_ACK_COPIES = 3  # download: the closing ACK, sent 3 times (0.8 % all lost at 20 %)
 WINDOW = 16  # ArduPilot: items asked for (download) or sent ahead (upload) at once
 REORDERED = 3  # download: answers to later requests that overtake a missing item: lost
+# s: a vehicle asks again by itself this long after a request it got no answer to (PX4
+# v1.16 0.25 s of its clock, ArduPilot 1 s, MissionRawServer 0.5 s); a request later than
+# that may answer nothing we sent and is not timed (Karn's rule)
+REREQUEST = {"px4": 0.25, "ardupilot": 1.0}
 REASON_WAIT = 0.5  # s: after a refusal, for the STATUSTEXT that says why (ArduPilot sends it next)
 # What a vehicle says when it abandons a transfer, or is busy with one (ArduPilot denies
 # while receiving, e.g. a list a duplicated MISSION_COUNT started again): start again.
@@ -126,11 +140,13 @@ class _Ahead:
 
 
 class _Aborted(Exception):
-    """The vehicle abandoned a download: ``why`` is the error to raise if no restart is left."""
+    """The vehicle abandoned a download: ``why`` is the error to raise if no restart is
+    left; ``busy``: it is busy with another transfer (wait longer before asking again)."""
 
-    def __init__(self, why: LinkTimeoutError | VehicleRejectedError) -> None:
+    def __init__(self, why: LinkTimeoutError | VehicleRejectedError, busy: bool = False) -> None:
         super().__init__(str(why))
         self.why = why
+        self.busy = busy
 
 
 @dataclass
@@ -208,12 +224,14 @@ class MissionProtocol:
         retry = 0
         # ArduPilot takes any item at the seq it waits for: send WINDOW ahead of its request
         window = WINDOW if self.autopilot == "ardupilot" else 1
+        rerequest = REREQUEST.get(self.autopilot, REREQUEST["px4"])
         ahead = _Ahead()
         sent_at = heard_at = self._send_count(count, mission_type)
         ahead.reset(sent_at)
+        released = False  # whether another list's transfer holding the vehicle was cancelled
         while True:
-            wait = ABORT_RETRY if abort is not None else min(retry, UPLOAD_BACKOFF)
-            msg = self._recv(REQUESTS, self.rtt.timeout(wait), mission_type)
+            wait = self._abort_wait() if abort is not None else self.rtt.timeout(retry)
+            msg = self._recv(REQUESTS, wait, mission_type)
             if msg is None:
                 if link.deadline.expired():
                     raise LinkTimeoutError(self._out_of_time(kind))
@@ -249,10 +267,20 @@ class MissionProtocol:
                     raise LinkTimeoutError(self._silence(kind, last_seq, count, first_index))
                 self.stats.restarts += 1
                 abort, last_seq, highest, sent_last, retry = None, None, -1, False, 0
+                released = False
                 sent_at = heard_at = self._send_count(count, mission_type)
                 ahead.reset(sent_at)
                 continue
-            if getattr(msg, "mission_type", mission_type) != mission_type:
+            other = getattr(msg, "mission_type", mission_type)
+            if other != mission_type:
+                if (not released and last_seq is None and other in KIND
+                        and msg.get_type() == "MISSION_ACK" and msg.type in ABORTS):
+                    # PX4 held by another list's transfer (a download whose last ACK was
+                    # lost) refuses the count naming that list: end it, count again
+                    released = True
+                    self._cancel(other)
+                    sent_at = self._send_count(count, mission_type, resend=True)
+                    ahead.once.pop(-1, None)
                 continue
             heard_at = time.monotonic()
             if msg.get_type() == "MISSION_ACK":
@@ -279,15 +307,16 @@ class MissionProtocol:
             seq = msg.seq
             if window == 1:
                 expected = 0 if last_seq is None else last_seq + 1
-                if retry == 0 and seq == expected:  # answers our last send, sent once
-                    self.rtt.sample(time.monotonic() - sent_at)
+                took = time.monotonic() - sent_at
+                if retry == 0 and seq == expected and took < rerequest:
+                    self.rtt.sample(took)  # answers our last send, sent once
                 for _copy in range(copies):
                     sent_at = self._send_item(items[seq])
                 ahead.note_sent(seq, sent_at, again=seq in ahead.sent)
             else:
                 repeat = seq in ahead.requested
                 took = ahead.requested_now(seq, window)
-                if took is not None:
+                if took is not None and took < rerequest:
                     self.rtt.sample(took)
                 sent_at = self._push(items, seq, ahead.width, copies, ahead, again=repeat)
             last_seq, abort, retry = seq, None, 0
@@ -349,7 +378,8 @@ class MissionProtocol:
         item missing behind one that arrived asked for again at once; elsewhere one at a
         time (PX4 answers nothing else). Keeps duplicates and late items it gets, and
         always ends with ``MISSION_ACK`` (also for a count of 0). A download the vehicle
-        abandons (an error ACK, or an item it stops answering) is started again from the
+        abandons (an error ACK, an item it stops answering, or, one at a time, a fresh
+        count after items arrived: it started again at item 0) is started again from the
         count, keeping nothing from before, up to :data:`RESTARTS` times.
         """
         with self._cancelled_on_failure(mission_type):
@@ -360,7 +390,8 @@ class MissionProtocol:
                     if restart == RESTARTS or self.link.deadline.expired():
                         raise aborted.why from None
                     self.stats.restarts += 1
-                    self._recv(set(), self.rtt.timeout(ABORT_RETRY))  # serve, let it settle
+                    # late answers drain meanwhile, stray requests are served
+                    self._recv(set(), self._abort_wait() if aborted.busy else self.rtt.timeout())
         raise AssertionError("unreachable: the last restart returns or raises")
 
     def _download(self, mission_type: int, progress: Progress | None) -> list[MissionItem]:
@@ -388,7 +419,8 @@ class MissionProtocol:
 
         top_up()
         while len(received) < count:
-            msg = self._recv({"MISSION_ITEM_INT", "MISSION_ACK"}, self.rtt.timeout(retry))
+            msg = self._recv({"MISSION_ITEM_INT", "MISSION_ACK", "MISSION_COUNT"},
+                             self.rtt.timeout(retry))
             if msg is None:
                 if self.link.deadline.expired():
                     raise LinkTimeoutError(self._out_of_time(kind))
@@ -406,13 +438,21 @@ class MissionProtocol:
             if msg.mission_type != mission_type:
                 continue
             heard_at = time.monotonic()
+            if msg.get_type() == "MISSION_COUNT":
+                # PX4 started the transfer again at item 0 (a repeated MISSION_REQUEST_LIST
+                # reached it) and refuses the request on its way; before any item, the
+                # count is a duplicate, and PX4 waits for item 0 either way
+                if window == 1 and received:
+                    raise _Aborted(LinkTimeoutError(
+                        f"link timeout: the vehicle kept starting its {kind} list again"))
+                continue
             if msg.get_type() == "MISSION_ACK":
                 if _late_ack(msg):
                     continue  # a late answer to an earlier transfer
                 why = VehicleRejectedError(
                     f"vehicle refused to send {kind} item {cursor}: {result_name(msg.type)}")
                 if msg.type in ABORTS:
-                    raise _Aborted(why)
+                    raise _Aborted(why, busy=msg.type == mavlink.MAV_MISSION_DENIED)
                 raise why
             seq = msg.seq
             if not 0 <= seq < count or seq in received:
@@ -435,9 +475,14 @@ class MissionProtocol:
                 cursor += 1
             retry = 0
             top_up()
-        for _copy in range(FINAL_ACK_COPIES):  # PX4 stays busy until it gets one
-            self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
+        self.downloaded(mission_type)
         return [received[seq] for seq in range(count)]
+
+    def downloaded(self, mission_type: int, copies: int = FINAL_ACK_COPIES) -> None:
+        """End a download of ``mission_type`` with ``copies`` ``MISSION_ACK(ACCEPTED)``
+        (PX4 refuses every other transfer until one reaches it or its 5 s timeout ends)."""
+        for _copy in range(copies):
+            self._ack(mission_type, mavlink.MAV_MISSION_ACCEPTED)
 
     def _request_count(self, mission_type: int, kind: str) -> int:
         link = self.link
@@ -456,7 +501,7 @@ class MissionProtocol:
         why = VehicleRejectedError(
             f"vehicle refused to send its {kind} list: {result_name(msg.type)}")
         if msg.type in ABORTS:
-            raise _Aborted(why)
+            raise _Aborted(why, busy=msg.type == mavlink.MAV_MISSION_DENIED)
         raise why
 
     def _request_item(self, seq: int, mission_type: int, resend: bool = False) -> float:
@@ -528,6 +573,10 @@ class MissionProtocol:
                 continue
             return msg
         return None
+
+    def _abort_wait(self) -> float:
+        """How long (s) to wait after an abort: :data:`ABORT_RTOS` round-trip timeouts."""
+        return min(CEILING, ABORT_RTOS * self.rtt.timeout())
 
     def _ack(self, mission_type: int, result: int) -> None:
         link = self.link
