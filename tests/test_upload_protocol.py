@@ -13,7 +13,7 @@ from uavplan.core.errors import LinkTimeoutError, VehicleRejectedError, Verifica
 from uavplan.link.connection import MavlinkLink
 from uavplan.link.deadline import Deadline
 from uavplan.link.protocol import ABORT_RTOS, FINAL_ACK_COPIES, RETRIES, MissionProtocol
-from uavplan.link.roundtrip import FLOOR
+from uavplan.link.roundtrip import DEFAULT, FLOOR
 from uavplan.link.upload import download_mission, upload_mission
 from uavplan.link.url import parse_url
 from uavplan.link.wire import to_wire
@@ -235,6 +235,41 @@ def test_px4_held_by_a_download_whose_acks_were_lost_is_released_by_the_upload()
         assert vehicle.busy_refusals == [MAV_MISSION_TYPE_FENCE]
         assert (mavlink.MAV_MISSION_OPERATION_CANCELLED,
                 MAV_MISSION_TYPE_MISSION) in vehicle.acks_received
+
+
+def test_mavsdk_clears_resend_on_the_measured_round_trip(monkeypatch):
+    """--via mavsdk empties a list with MISSION_CLEAR_ALL; once uavplan's protocol has
+    measured the link (it did a transfer MAVSDK failed), a lost clear is sent again after
+    the link's round-trip timeout like every other message, not after the protocol's
+    1.5 s default each time."""
+    from mavsdk.plugins.mission_raw import MissionRawResult
+
+    from uavplan.link import mavsdk_upload
+
+    monkeypatch.setattr(mavsdk_upload.MavsdkMissions, "_wait",
+                        lambda *_args: (MissionRawResult.TIMEOUT, None))
+    script = Script(autopilot=mavlink.MAV_AUTOPILOT_PX4, lost_clears=2)
+    with ScriptedVehicle(script) as vehicle:
+        upload_mission(mission(6, firmware="px4"), parse_url(vehicle.url), via="mavsdk",
+                       timeout=20, attempts=1)
+        assert len(vehicle.clears) == 4  # the fence's (two lost) and the rally list's
+        assert vehicle.clears[2] - vehicle.clears[0] < DEFAULT
+
+
+def test_a_mavsdk_download_ends_with_as_many_acks_as_uavplans_own():
+    """PX4 stays in a finished download until a MISSION_ACK reaches it, refusing every
+    other transfer; MAVSDK closes its download with one, uavplan's protocol with
+    FINAL_ACK_COPIES (0.8 % all lost at 20 % loss): --via mavsdk adds the rest."""
+    with ScriptedVehicle(Script(autopilot=mavlink.MAV_AUTOPILOT_PX4)) as vehicle:
+        report = upload_mission(mission(6, firmware="px4"), parse_url(vehicle.url),
+                                via="mavsdk", timeout=20, attempts=1)
+        assert report.fallbacks == []
+        accepted = (mavlink.MAV_MISSION_ACCEPTED, MAV_MISSION_TYPE_MISSION)
+        end = time.monotonic() + 2.0
+        while vehicle.acks_received.count(accepted) < FINAL_ACK_COPIES and (
+                time.monotonic() < end):
+            time.sleep(0.01)
+        assert vehicle.acks_received.count(accepted) == FINAL_ACK_COPIES
 
 
 def test_a_request_the_vehicle_repeated_on_its_own_is_not_timed():

@@ -30,7 +30,7 @@ from mavsdk import (
     MavsdkError,
     log_subscribe,
 )
-from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
+from mavsdk.plugins.mavlink_direct import MavlinkDirect
 from mavsdk.plugins.mission_raw import MissionItem as RawItem
 from mavsdk.plugins.mission_raw import MissionRaw, MissionRawResult
 
@@ -43,8 +43,14 @@ from ..mission.item import (
 )
 from .deadline import Deadline
 from .direct_link import DirectLink
-from .protocol import KIND, RETRIES, LinkStats, MissionProtocol, Progress, result_name
-from .roundtrip import DEFAULT, RoundTrip
+from .protocol import (
+    FINAL_ACK_COPIES,
+    KIND,
+    LinkStats,
+    MissionProtocol,
+    Progress,
+)
+from .roundtrip import RoundTrip
 from .url import LinkUrl
 
 MAV_STATE_BOOT = 1
@@ -134,38 +140,9 @@ class MavsdkMissions:
 
     def clear(self, mission_type: int) -> None:
         """Empty the vehicle's list with ``MISSION_CLEAR_ALL`` (MAVSDK refuses to upload an
-        empty fence or rally list: NO_MISSION_AVAILABLE), sent through MavlinkDirect."""
-        kind = KIND[mission_type]
-        acked: list[int] = []
-        answered = threading.Event()
-
-        def ack(message: Any, _user_data: Any) -> None:
-            fields = json.loads(message.fields_json)
-            if fields.get("mission_type", 0) == mission_type:
-                acked.append(int(fields.get("type", -1)))
-                answered.set()
-
-        request = MavlinkMessage(
-            message_name="MISSION_CLEAR_ALL", system_id=0, component_id=0,
-            target_system_id=self._target[0], target_component_id=self._target[1],
-            fields_json=json.dumps({"target_system": self._target[0],
-                                    "target_component": self._target[1],
-                                    "mission_type": mission_type}),
-        )
-        subscription = self._direct.subscribe_message("MISSION_ACK", ack)
-        try:
-            for _attempt in range(RETRIES + 1):
-                self._direct.send_message(request)
-                if answered.wait(min(DEFAULT, max(self.deadline.remaining(), 0.0))):
-                    break
-            else:
-                raise LinkTimeoutError(
-                    f"link timeout: the vehicle did not confirm clearing its {kind}")
-        finally:
-            self._direct.unsubscribe_message(subscription)
-        if acked[0] != MAV_MISSION_ACCEPTED:
-            raise VehicleRejectedError(
-                f"vehicle refused to clear its {kind} list: {result_name(acked[0])}")
+        empty fence or rally list: NO_MISSION_AVAILABLE), sent by uavplan's protocol
+        through MavlinkDirect: its resends follow the link's measured round trip."""
+        self._own.clear(mission_type)
 
     def upload(
         self, items: list[MissionItem], mission_type: int, first_index: int = 0,
@@ -218,6 +195,10 @@ class MavsdkMissions:
             self._raw.cancel_mission_download, f"{KIND[mission_type]} download",
             self._uploaded.get(mission_type, DOWNLOAD_GUESS),
         )
+        if result in (MissionRawResult.SUCCESS, MissionRawResult.NO_MISSION_AVAILABLE):
+            # MAVSDK ends a download with one MISSION_ACK; a PX4 that missed it refuses
+            # the next transfer for 5 s: send as many as uavplan's protocol does
+            self._own.downloaded(mission_type, FINAL_ACK_COPIES - 1)
         if result == MissionRawResult.NO_MISSION_AVAILABLE:
             return []
         what = f"{KIND[mission_type]} download"
