@@ -90,6 +90,15 @@ def test_ardupilot_flies_a_terrain_frame_mission_on_terrain_uavplan_serves(tmp_p
     loaded = read_mission(mission)
     frames = {item.frame for item in loaded.items if item.command == 16}  # NAV_WAYPOINT
     assert frames == {MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}
+    run = _fly_on_served_terrain(tmp_path, mission, scenario)
+    assert run.code == 0, run.stdout + run.stderr
+    assert _min_agl(run) >= MIN_AGL
+
+
+def _fly_on_served_terrain(tmp_path: Path, mission: Path, scenario: Path):
+    """``mission`` uploaded with ``upload --terrain`` serving the SRTM tile (TERRAIN_SPACING
+    30), flown on that terrain, and judged: ``check-flight``'s run on the log."""
+    loaded = read_mission(mission)
     home = loaded.home
     with sitl.start_ardupilot(tmp_path, (home.lat, home.lon, home.alt),
                               params={"TERRAIN_SPACING": 30}) as vehicle:
@@ -97,12 +106,10 @@ def test_ardupilot_flies_a_terrain_frame_mission_on_terrain_uavplan_serves(tmp_p
                       "--terrain", str(HGT))
         assert run.code == 0, run.stdout + run.stderr
         assert "terrain: the vehicle holds the ground at all" in run.stdout, run.stdout
-        flight = sitl.fly_mission(vehicle, tmp_path / "up.tlog", timeout=240,
+        flight = sitl.fly_mission(vehicle, tmp_path / f"{mission.stem}.tlog", timeout=240,
                                   terrain=dem_ground([HGT], loaded))
     assert flight.landed, f"no landing within the time limit ({flight.seconds:.0f} s)"
-    run = uavplan("check-flight", str(flight.tlog), str(scenario), "--mission", str(mission))
-    assert run.code == 0, run.stdout + run.stderr
-    assert _min_agl(run) >= MIN_AGL
+    return uavplan("check-flight", str(flight.tlog), str(scenario), "--mission", str(mission))
 
 
 def _max_agl(run) -> float:
@@ -122,17 +129,7 @@ def test_ardupilot_follows_terrain_down_the_slope_inside_the_band(tmp_path):
     mission = tmp_path / "down.plan"
     run = uavplan("plan", str(scenario), "-o", str(mission), "--altitude-frame", "terrain")
     assert run.code == 0, run.stderr
-    loaded = read_mission(mission)
-    home = loaded.home
-    with sitl.start_ardupilot(tmp_path, (home.lat, home.lon, home.alt),
-                              params={"TERRAIN_SPACING": 30}) as vehicle:
-        run = uavplan("upload", str(mission), "--connect", vehicle.url, "--timeout", "60",
-                      "--terrain", str(HGT))
-        assert run.code == 0, run.stdout + run.stderr
-        flight = sitl.fly_mission(vehicle, tmp_path / "down.tlog", timeout=240,
-                                  terrain=dem_ground([HGT], loaded))
-    assert flight.landed, f"no landing within the time limit ({flight.seconds:.0f} s)"
-    run = uavplan("check-flight", str(flight.tlog), str(scenario), "--mission", str(mission))
+    run = _fly_on_served_terrain(tmp_path, mission, scenario)
     assert run.code == 0, run.stdout + run.stderr
     assert _min_agl(run) >= MIN_AGL and _max_agl(run) <= MAX_AGL_DOWN
     assert "track margin" not in run.stdout  # 7.4 m above its legs, 0.4 m beside them
