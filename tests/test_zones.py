@@ -23,6 +23,8 @@ from uavplan.mission.settings import ExportSettings
 from uavplan.planning.planner import plan
 from uavplan.world.geodesy import geodetic2local
 from uavplan.world.solids import Cylinders, Prisms
+from uavplan.world.spheres import Spheres
+from uavplan.world.zones import Zones
 
 RNG_SEED = 11
 
@@ -42,6 +44,24 @@ def _oracle(a, b, footprint, floor, ceiling, samples=4001):
     plan_view = shapely.distance(shapely.points(p[:, :2]), footprint)
     height = np.maximum(np.maximum(floor - p[:, 2], p[:, 2] - ceiling), 0.0)
     return float(np.hypot(plan_view, height).min()), float(np.linalg.norm(b - a)) / (samples - 1)
+
+
+def test_zones_hold_the_kinds_given_and_make_the_others_on_demand():
+    """A :class:`Zones` keeps its sets in sphere, cylinder, prism order whatever order they
+    come in, answers per zone in the scenario's order, and makes empty sets of the kinds
+    it was not given; two sets of one kind are refused."""
+    spheres = Spheres(np.array([1]), np.array([[0.0, 0.0, 5.0]]), np.array([2.0]))
+    cylinders = Cylinders(np.array([0]), np.array([[10.0, 0.0]]), np.array([3.0]),
+                          np.array([0.0]), np.array([20.0]))
+    zones = Zones(cylinders, spheres)
+    assert [s.kind for s in zones.shapes] == ["sphere", "cylinder"]
+    assert list(zones.kind) == ["cylinder", "sphere"]
+    assert np.allclose(zones.clearance([[10.0, 10.0, 5.0]], [[0.0, 10.0, 5.0]]), [[7.0, 8.0]])
+    assert len(zones.prisms.index) == 0 and not zones.only_spheres
+    alone = Zones(Spheres(np.array([0]), spheres.centers, spheres.radii))
+    assert alone.only_spheres and len(alone.cylinders.index) == 0 and list(alone.kind) == ["sphere"]
+    with pytest.raises(ValueError, match="one shape set per kind"):
+        Zones(spheres, spheres)
 
 
 def test_prism_and_cylinder_distances_match_shapely():
