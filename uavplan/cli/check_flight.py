@@ -15,7 +15,7 @@ from ..flight.logs import SOURCES, read_flights
 from ..mission.item import TERRAIN_FRAMES
 from ..mission.safety import flown_route
 from ..world.scenario import load_scenario
-from ..world.track_margin import TRACK_MARGINS
+from ..world.track_margin import track_margin
 from .common import (
     airspace_options,
     load_with_airspace,
@@ -97,6 +97,10 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
         if planned.return_seq is not None:
             notes.append(f"{mission_file}: the route ends at seq {planned.return_seq}"
                          " (return to launch): the flight home after it is not on the route")
+        margin = track_margin(mission.firmware)
+        # terrain-frame legs: the height trails the terrain target by the follow lag,
+        # which the plan budgets by --speed; the track margin is the horizontal part
+        follows = any(item.frame in TERRAIN_FRAMES for item in mission.items)
     if home_alt is None and loaded_scenario.terrain is not None:
         home_alt = loaded_scenario.terrain.start_ground  # home on the DEM ground
     problems: list[str] = []
@@ -109,10 +113,6 @@ def check_flight_command(log, scenario, mission_file, altitude, quiet, airspace,
             agl = track_agl(report, loaded_scenario)
         mine = list(notes)
         if mission_file is not None and report.deviation is not None:
-            margin = TRACK_MARGINS.get(mission.firmware, TRACK_MARGINS["generic"])
-            # terrain-frame legs: the height trails the terrain target by the follow lag,
-            # which the plan budgets by --speed; the track margin is the horizontal part
-            follows = any(item.frame in TERRAIN_FRAMES for item in mission.items)
             strayed = report.deviation.horizontal if follows else report.deviation.distance
             if strayed > margin:
                 mine.append(
